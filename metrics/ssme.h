@@ -1,0 +1,82 @@
+#pragma once
+
+// Screen space motion error (FlowFace, Sec. 3.3, eqs. 15-17), exactly as SPEC 2 defines it.
+//
+// For a sample pixel p and frame t, let (tau'(p), b'(p)) be the nearest hit of p's camera ray on
+// the GT mesh G_t, and (tau(p), b(p)) that on the prediction P_t under its frame-t camera.
+//   x'_{t+h}(p) = proj_C(sum_k b'_k G_{t+h}[tau'_k]),   f'_{t:t+h}(p) = x'_{t+h}(p) - x'_t(p)
+//   x_{t+h}(p)  = proj_{C_{t+h}}(sum_k b_k P_{t+h}[tau_k]), f_{t:t+h}(p) = x_{t+h}(p) - x_t(p)
+//   EPE_{t:t+h,r} = mean_{p in Omega_t ∩ r} |f - f'|_2, Omega_t = pixels hit by both meshes at t
+//                   whose carried points both project at t+h.
+//   SSME_{h,r}    = mean over t (t + h <= F-1, frames t and t+h present) of the defined EPEs.
+//   SSME-bar_r    = mean over h = 1..N_H of the defined SSME_{h,r}.
+//   coverage_r    = #(p, t) in r hit by both / #(p, t) in r hit by G (missing frame = uncovered).
+// Pixel p is in region r if r contains the vertex of tau'(p) with the largest weight b'
+// (ties: the first of the triangle's three vertices). All means are double precision and
+// reduced in a fixed order, so results do not depend on the thread count.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/sequence.h"
+
+namespace ssme {
+
+struct SsmeOptions {
+  int num_windows = 30;       // N_H
+  int stride = 1;             // pixel stride s: samples at u = s*a + (s-1)/2 (SPEC 1)
+  double min_coverage = 0.5;  // regions below it get SSME null (SPEC 2.8)
+  int num_threads = 0;        // 0: OpenMP default
+  // Frames t for which per-pixel error maps are produced (mean over h of |f - f'|).
+  std::vector<int> error_map_frames;
+};
+
+struct SsmeRegionInput {
+  std::string name;
+  bool declared_by_prediction = true;  // false: SSME null, reason "not modelled by the prediction"
+};
+
+struct SsmeRegionResult {
+  std::string name;
+  std::optional<double> ssme;                 // SSME-bar
+  std::vector<std::optional<double>> ssme_h;  // N_H entries, h = 1..N_H
+  std::vector<int> frames_per_h;              // number of frames t with a defined EPE, per h
+  int windows_used = 0;                       // number of h with a defined SSME_h
+  double coverage = 0;                        // always a number
+  uint64_t gt_pixels = 0;                     // #(p, t) in the region hit by G
+  uint64_t both_pixels = 0;                   // #(p, t) in the region hit by both
+  std::string null_reason;                    // why ssme is null; empty if it is not
+};
+
+struct ErrorMap {
+  int frame = 0;            // t
+  int width = 0, height = 0;  // sample grid size
+  // Row-major, NaN where the pixel is not in Omega_t or has no window; pixels (a, b) of the sample
+  // grid (SPEC 1 stride).
+  std::vector<float> mean_epe;
+  std::vector<int> windows;  // number of windows averaged per pixel
+};
+
+struct SsmeSequenceResult {
+  std::vector<SsmeRegionResult> regions;  // in the order of the region inputs
+  std::vector<size_t> missing_frames;     // predicted frames that are missing
+  std::vector<ErrorMap> error_maps;
+  uint64_t rays_cast = 0;                 // for the benchmark program
+  uint64_t pixel_windows = 0;             // (p, t, h) triples carried and compared
+};
+
+struct SsmeInput {
+  const FrameSource* gt = nullptr;    // every frame present; camera fixed over the sequence
+  const FrameSource* pred = nullptr;  // NumFrames() must equal gt->NumFrames()
+  int width = 0, height = 0;          // GT evaluation image
+  // Per GT vertex, the bit mask of the regions it belongs to (bit r = regions[r]).
+  std::vector<uint32_t> gt_vertex_regions;
+  std::vector<SsmeRegionInput> regions;
+};
+
+// Throws InputError on inconsistent input (frame counts, vertex counts, indices); never returns
+// numbers computed from invalid data.
+SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& options);
+
+}  // namespace ssme

@@ -1,0 +1,3 @@
+# Topology descriptors shipped with the project, and name -> path resolution for them.
+ssme_add_module(ssme_regions PUBLIC_DEPS ssme_io)
+target_compile_definitions(ssme_regions PRIVATE SSME_REGIONS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
