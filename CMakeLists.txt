@@ -28,6 +28,10 @@ add_subdirectory(benchmark)
 add_subdirectory(synthetic)
 add_subdirectory(regions)
 
+if(SSME_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
+endif()
+
 if(SSME_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
