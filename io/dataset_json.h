@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/camera.h"
@@ -47,25 +48,48 @@ struct CameraJson {
   Distortion dist;
 };
 struct CamerasFile {
-  int width = 0, height = 0;  // image_size
-  std::optional<CameraJson> camera;           // "camera"
+  int width = 0, height = 0;                 // image_size
+  std::optional<CameraJson> camera;          // "camera"
   std::map<std::string, CameraJson> frames;  // "frames"
 };
 
-// Parses a JSON file (size-limited, UTF-8); InputError with the file and line on a syntax error.
+// Sequence ids, method names, subjects, segments and frame names become file or folder names
+// (issue 8: outputs never leave --out). Returns "" when `name` is one safe path component, else
+// why not: empty, longer than kMaxSafeNameBytes bytes, "." or "..", a leading '.', a '/' or '\\',
+// or a control character (< 0x20 or 0x7f).
+inline constexpr size_t kMaxSafeNameBytes = 128;
+std::string UnsafeFileNameReason(std::string_view name);
+
+// Parses a JSON file of at most 256 MiB (UTF-8, checked by nlohmann); a syntax error becomes
+// InputError "<file>:<line>:<column>: invalid JSON: ...".
 nlohmann::ordered_json ReadJsonFile(const std::string& path);
 
+// Schema errors read "<file>: <json path>: <problem>", e.g. "gt/benchmark.json:
+// sequences[2].camera: missing". Unknown keys are ignored (forward compatibility).
+// benchmark.json: name, topology, sequences[].camera non-empty strings; image_size two integers in
+// [1, 16384]; units optional (default "mm"); sequences non-empty, ids unique and safe file names
+// (as are subject, segment and frames[]); frames optional but not empty, no duplicates; options
+// optional object.
 BenchmarkSpec ReadBenchmarkJson(const std::string& path);
+// method.json: name (a safe file name), adapter, topology; category "single-image" | "sequence";
+// options optional object.
 MethodSpec ReadMethodJson(const std::string& path);
+// cameras.json: image_size as above; exactly one of "camera" and "frames" (non-empty, keys safe
+// file names). Each camera: K, R 3x3, t [3], dist optional with 4, 5 or 8 numbers, all finite,
+// and accepted by ToPinholeCamera.
 CamerasFile ReadCamerasJson(const std::string& path);
-// Topology descriptor; regions keep the file's order; keypoints7 must have 7 entries if present;
-// every index < num_vertices; barycentric weights finite and summing to 1 within 1e-6.
+// Topology descriptor: name, num_vertices in [1, 10 M], regions (an object, at most 32, file
+// order kept) of vertex ids < num_vertices; keypoints7 optional, exactly 7 entries
+// {"vertex": i} or {"triangle": [a, b, c], "bary": [w0, w1, w2]} (finite, sum 1 within 1e-6);
+// triangles optional [[a, b, c], ...] with ids < num_vertices.
 Topology ReadTopologyJson(const std::string& path);
 Topology ParseTopologyJson(const nlohmann::ordered_json& json, const std::string& source_name);
 void WriteTopologyJson(const std::string& path, const Topology& topology);
 
-// Converts a CameraJson into a pinhole camera, rejecting non-zero skew, K[2] != (0,0,1),
-// non-positive focal lengths, a non-rotation R, and more than 8 distortion coefficients.
+// Converts a CameraJson into a pinhole camera (fx = K00, fy = K11, cx = K02, cy = K12,
+// cam_from_world = (R, t)), rejecting non-finite values, non-zero skew K01 or K10,
+// K[2] != (0, 0, 1), non-positive focal lengths and a non-rotation R (|R^T R - I|_F > 1e-4 or
+// det R < 0). Errors read "<where>: <problem>".
 PinholeCamera ToPinholeCamera(const CameraJson& camera, const std::string& where);
 
 }  // namespace ssme
