@@ -81,7 +81,9 @@ int64_t GetInt(const Json& j, const Where& w, int64_t lo, int64_t hi) {
   if (!j.is_number_integer()) w.Fail("expected an integer, got {}", TypeName(j));
   if (j.is_number_unsigned()) {
     const uint64_t u = j.get<uint64_t>();
-    if (u > static_cast<uint64_t>(hi)) w.Fail("{} is out of range [{}, {}]", u, lo, hi);
+    if (u > static_cast<uint64_t>(hi) || static_cast<int64_t>(u) < lo) {
+      w.Fail("{} is out of range [{}, {}]", u, lo, hi);
+    }
     return static_cast<int64_t>(u);
   }
   const int64_t v = j.get<int64_t>();
@@ -128,8 +130,12 @@ std::string GetSafeName(const Json& j, const Where& w, const char* what) {
   std::string s = GetString(j, w, false);
   const std::string reason = UnsafeFileNameReason(s);
   if (!reason.empty()) {
+    std::string shown = s.size() > 60 ? s.substr(0, 60) + "..." : s;
+    for (char& c : shown) {
+      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+    }
     w.Fail("{} '{}' cannot be used as a file name ({}); outputs must stay inside --out", what,
-           s.size() > 60 ? s.substr(0, 60) + "..." : s, reason);
+           shown, reason);
   }
   return s;
 }
@@ -198,13 +204,13 @@ std::string UnsafeFileNameReason(std::string_view name) {
   if (name.size() > kMaxSafeNameBytes) {
     return fmt::format("it is {} bytes long, more than {}", name.size(), kMaxSafeNameBytes);
   }
-  if (name == "." || name == "..") return "it is a relative directory";
-  if (name.front() == '.') return "it starts with '.'";
   for (const char c : name) {
     if (c == '/' || c == '\\') return "it contains a path separator";
     const unsigned char u = static_cast<unsigned char>(c);
     if (u < 0x20 || u == 0x7f) return "it contains a control character";
   }
+  if (name == "." || name == "..") return "it is a relative directory";
+  if (name.front() == '.') return "it starts with '.'";
   return {};
 }
 
@@ -230,6 +236,11 @@ nlohmann::ordered_json ReadJsonFile(const std::string& path) {
     }
     throw InputError(
         fmt::format("{}:{}:{}: invalid JSON: {}", path, line, offset - line_start + 1, what));
+  } catch (const Json::exception& e) {
+    // E.g. out_of_range.406 "number overflow parsing '1e999'", which carries no position.
+    std::string what = e.what();
+    if (const size_t p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
+    throw InputError(fmt::format("{}: invalid JSON: {}", path, what));
   }
 }
 
