@@ -28,8 +28,11 @@ struct SsmeOptions {
   int stride = 1;             // pixel stride s: samples at u = s*a + (s-1)/2 (SPEC 1)
   double min_coverage = 0.5;  // regions below it get SSME null (SPEC 2.8)
   int num_threads = 0;        // 0: OpenMP default
-  // Frames t for which per-pixel error maps are produced (mean over h of |f - f'|).
+  // Frames t for which per-pixel error maps are produced (mean over h of |f - f'|, issue 3.5).
   std::vector<int> error_map_frames;
+  // If in 1..N_H: the error maps also carry the GT and predicted flows f'_{t:t+h}, f_{t:t+h} of
+  // this window (for Middlebury .flo output).
+  int flow_h = 0;
 };
 
 struct SsmeRegionInput {
@@ -50,20 +53,27 @@ struct SsmeRegionResult {
 };
 
 struct ErrorMap {
-  int frame = 0;            // t
+  int frame = 0;              // t
   int width = 0, height = 0;  // sample grid size
   // Row-major, NaN where the pixel is not in Omega_t or has no window; pixels (a, b) of the sample
   // grid (SPEC 1 stride).
   std::vector<float> mean_epe;
   std::vector<int> windows;  // number of windows averaged per pixel
+  // Only with SsmeOptions::flow_h: row-major interleaved (du, dv) per sample, NaN where the pixel
+  // drops out of window (t, t + flow_h). Flows are in full-resolution pixels.
+  int flow_h = 0;
+  std::vector<float> gt_flow, pred_flow;
 };
 
 struct SsmeSequenceResult {
   std::vector<SsmeRegionResult> regions;  // in the order of the region inputs
   std::vector<size_t> missing_frames;     // predicted frames that are missing
-  std::vector<ErrorMap> error_maps;
+  std::vector<ErrorMap> error_maps;       // in the order of options.error_map_frames (valid ones)
   uint64_t rays_cast = 0;                 // for the benchmark program
   uint64_t pixel_windows = 0;             // (p, t, h) triples carried and compared
+  struct Timing {                         // wall seconds per stage, for the benchmark program
+    double load = 0, build = 0, cast = 0, evaluate = 0;
+  } timing;
 };
 
 struct SsmeInput {
@@ -75,8 +85,11 @@ struct SsmeInput {
   std::vector<SsmeRegionInput> regions;
 };
 
-// Throws InputError on inconsistent input (frame counts, vertex counts, indices); never returns
-// numbers computed from invalid data.
+// Throws InputError on inconsistent input (frame counts, vertex counts, triangle indices,
+// non-finite vertices or cameras, naming the frame); never returns numbers computed from invalid
+// data. A GT frame whose mesh covers no sample pixel is not an error; a region with no GT pixel at
+// all gets SSME null with the reason "no GT pixels in region" (coverage 0). Memory: N_H + 1 frames
+// of vertices per mesh plus two hit buffers of the sample grid (issue 3.3).
 SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& options);
 
 }  // namespace ssme

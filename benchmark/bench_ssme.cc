@@ -1,0 +1,177 @@
+// Performance of the SSME engine (issue 3 item 7) on a Multiface-scale synthetic sequence:
+// a 1334 x 2048 image, a ~7300-vertex GT head (displaced ellipsoidal cap filling most of the
+// image), a ~5000-vertex prediction on a different triangulation with slightly wrong shape and
+// motion, 150 frames, N_H = 30. Frames are generated on demand (a FrameSource), so the peak RSS
+// shows the engine's own memory; --frames 600 shows that it does not grow with the sequence.
+
+#include <fmt/format.h>
+#include <sys/resource.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "core/sequence.h"
+#include "metrics/ssme.h"
+
+namespace ssme {
+namespace {
+
+constexpr int kWidth = 1334, kHeight = 2048;
+constexpr double kPi = 3.14159265358979323846;
+
+PinholeCamera MultifaceLikeCamera() {
+  PinholeCamera c;
+  c.fx = c.fy = 5000;  // px; the head (~1 m away) fills most of the portrait image
+  c.cx = 666.5;
+  c.cy = 1023.5;
+  return c;
+}
+
+struct HeadModel {
+  int nu, nw;           // grid of the cap parameters
+  double bump;          // displacement amplitude (relative)
+  double yaw_amp, lag;  // motion parameters (the prediction's are slightly off)
+  std::vector<Triangle> triangles;
+  std::vector<Eigen::Vector2d> params;  // (azimuth u, elevation w) per vertex
+
+  HeadModel(int nu_, int nw_, double bump_, double yaw_amp_, double lag_)
+      : nu(nu_), nw(nw_), bump(bump_), yaw_amp(yaw_amp_), lag(lag_) {
+    const double umax = 80 * kPi / 180, wmax = 75 * kPi / 180;
+    for (int j = 0; j < nw; ++j) {
+      for (int i = 0; i < nu; ++i) {
+        params.emplace_back(-umax + 2 * umax * i / (nu - 1), -wmax + 2 * wmax * j / (nw - 1));
+      }
+    }
+    for (int j = 0; j + 1 < nw; ++j) {
+      for (int i = 0; i + 1 < nu; ++i) {
+        const uint32_t a = j * nu + i, b = a + 1, c = a + nu, d = c + 1;
+        triangles.push_back({a, b, d});
+        triangles.push_back({a, d, c});
+      }
+    }
+  }
+
+  // Head-centred surface point at frame t (mm), then rigid head motion and the camera offset.
+  Eigen::Vector3d Point(const Eigen::Vector2d& p, double t) const {
+    const double u = p.x(), w = p.y();
+    const double r = 1 + bump * std::sin(5 * u) * std::cos(4 * w);
+    Eigen::Vector3d x(110 * r * std::cos(w) * std::sin(u), -165 * r * std::sin(w),
+                      -100 * r * std::cos(w) * std::cos(u));
+    // Non-rigid: a "mouth" that opens and closes once per second.
+    const double mouth = std::exp(-(u * u) / 0.15 - (w + 0.45) * (w + 0.45) / 0.03);
+    x.y() += 6 * std::sin(2 * kPi * (t - lag) / 30) * mouth;
+    const double yaw = yaw_amp * std::sin(2 * kPi * (t - lag) / 90);
+    const double pitch = 0.08 * std::sin(2 * kPi * (t - lag) / 70);
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
+    return R * x + Eigen::Vector3d(8 * std::sin(2 * kPi * t / 120), 5 * std::sin(2 * kPi * t / 80),
+                                   1000 + 15 * std::sin(2 * kPi * t / 100));
+  }
+};
+
+class ProceduralSource : public FrameSource {
+ public:
+  ProceduralSource(const HeadModel& model, size_t frames) : model_(model), frames_(frames) {}
+  size_t NumFrames() const override { return frames_; }
+  bool HasFrame(size_t t) const override { return t < frames_; }
+  MeshFrame LoadFrame(size_t t) const override {
+    MeshFrame f;
+    f.camera = MultifaceLikeCamera();
+    f.vertices.reserve(model_.params.size());
+    for (const auto& p : model_.params) f.vertices.push_back(model_.Point(p, t).cast<float>());
+    return f;
+  }
+  const std::vector<Triangle>& Triangles() const override { return model_.triangles; }
+  std::string FrameName(size_t t) const override { return fmt::format("{:06d}", t); }
+
+ private:
+  const HeadModel& model_;
+  size_t frames_;
+};
+
+double PeakRssMiB() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;  // Linux: kilobytes
+}
+
+}  // namespace
+}  // namespace ssme
+
+int main(int argc, char** argv) {
+  using namespace ssme;
+  CLI::App app{"SSME engine benchmark (synthetic Multiface-scale sequence)"};
+  int frames = 150, windows = 30, stride = 1;
+  std::vector<int> threads = {1, 2};
+  app.add_option("--frames", frames, "sequence length (600 to check that RSS does not grow)");
+  app.add_option("--windows", windows, "N_H");
+  app.add_option("--stride", stride, "pixel stride");
+  app.add_option("--threads", threads, "thread counts to run, in order");
+  CLI11_PARSE(app, argc, argv);
+
+  const HeadModel gt_model(73, 100, 0.03, 0.20, 0.0);     // 7300 vertices, 14256 triangles
+  const HeadModel pred_model(50, 100, 0.025, 0.19, 0.3);  // 5000 vertices, other triangulation
+  const ProceduralSource gt(gt_model, frames), pred(pred_model, frames);
+
+  SsmeInput input;
+  input.gt = &gt;
+  input.pred = &pred;
+  input.width = kWidth;
+  input.height = kHeight;
+  input.regions = {{"face", true}, {"eyes", true}, {"nose", true}, {"mouth", true}, {"ears", true}};
+  for (const auto& p : gt_model.params) {
+    const double u = p.x(), w = p.y();
+    uint32_t mask = 1;
+    if (std::abs(u) > 0.2 && std::abs(u) < 0.6 && w > 0.2 && w < 0.45) mask |= 2;
+    if (std::abs(u) < 0.2 && w > -0.2 && w < 0.3) mask |= 4;
+    if (std::abs(u) < 0.5 && w > -0.6 && w < -0.3) mask |= 8;
+    if (std::abs(u) > 1.2) mask |= 16;
+    input.gt_vertex_regions.push_back(mask);
+  }
+  fmt::print(
+      "image {}x{}, stride {}, GT {} vertices / {} triangles, prediction {} / {}, "
+      "{} frames, N_H = {}\n",
+      kWidth, kHeight, stride, gt_model.params.size(), gt_model.triangles.size(),
+      pred_model.params.size(), pred_model.triangles.size(), frames, windows);
+  SsmeSequenceResult first;
+  for (size_t run = 0; run < threads.size(); ++run) {
+    SsmeOptions options;
+    options.num_windows = windows;
+    options.stride = stride;
+    options.num_threads = threads[run];
+    const auto start = std::chrono::steady_clock::now();
+    const SsmeSequenceResult result = ComputeSsme(input, options);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fmt::print(
+        "threads {}: wall {:.3f} s, {:.1f} M rays ({:.1f} M rays/s), {:.3f} G "
+        "pixel-windows ({:.3f} G/s), peak RSS {:.1f} MiB\n",
+        threads[run], wall, result.rays_cast * 1e-6, result.rays_cast * 1e-6 / wall,
+        result.pixel_windows * 1e-9, result.pixel_windows * 1e-9 / wall, PeakRssMiB());
+    fmt::print(
+        "  time: load {:.3f} s, scene build {:.3f} s, ray cast {:.3f} s, carry+compare "
+        "{:.3f} s\n",
+        result.timing.load, result.timing.build, result.timing.cast, result.timing.evaluate);
+    for (const auto& r : result.regions) {
+      fmt::print("  {:6s} ssme {} coverage {:.4f} ssme_1 {} ssme_30 {}\n", r.name,
+                 r.ssme ? fmt::format("{:.6f}", *r.ssme) : "null", r.coverage,
+                 r.ssme_h.front() ? fmt::format("{:.6f}", *r.ssme_h.front()) : "null",
+                 r.ssme_h.back() ? fmt::format("{:.6f}", *r.ssme_h.back()) : "null");
+    }
+    if (run == 0) {
+      first = result;
+    } else {
+      bool same = first.regions.size() == result.regions.size();
+      for (size_t i = 0; same && i < result.regions.size(); ++i) {
+        same = first.regions[i].ssme_h == result.regions[i].ssme_h &&
+               first.regions[i].both_pixels == result.regions[i].both_pixels;
+      }
+      fmt::print("  bit-identical to the first run: {}\n", same ? "yes" : "NO");
+      if (!same) return 1;
+    }
+  }
+  return 0;
+}

@@ -1,0 +1,116 @@
+#pragma once
+
+// Primary-ray casting with Embree 3 for the surface sampling step of SSME (SPEC 2.1).
+//
+// Rays live in VIEW space (core/camera.h): the camera frame for a pinhole camera, screen space
+// (u, v, depth) for an orthographic one. A mesh is moved to view space once per frame and its
+// Embree scene is built there; barycentric coordinates are invariant under that affine map, so a
+// hit in view space is the hit of SPEC 2.1.
+//   pinhole:       origin 0, direction (x', y', 1), (x', y') = undistort((u - cx)/fx, (v - cy)/fy);
+//                  a pixel whose undistortion does not converge is a miss (SPEC 2.6).
+//   orthographic:  origin (u, v, zmin - 1), direction (0, 0, 1), zmin = the smallest view depth of
+//                  the mesh, so every surface point lies in front of the origin.
+// The nearest hit is taken, triangles are two-sided (Embree does not cull), tnear = 0.
+// Embree reports hit.u, hit.v as the weights of the triangle's 2nd and 3rd vertex; the weights are
+// b = (1 - u - v, u, v).
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/mesh.h"
+
+namespace ssme {
+
+// The sample grid of SPEC 1: sample (a, b) sits at pixel (u, v) = (s a + (s-1)/2, s b + (s-1)/2),
+// for all a, b with u <= W-1, v <= H-1.
+struct SampleGrid {
+  SampleGrid(int image_width, int image_height, int stride);
+  int image_width = 0, image_height = 0;
+  int stride = 1;
+  int cols = 0, rows = 0;  // sample grid size
+  double offset = 0;       // (s-1)/2
+  double U(int a) const { return stride * a + offset; }
+  double V(int b) const { return stride * b + offset; }
+  size_t Index(int a, int b) const { return static_cast<size_t>(b) * cols + a; }
+  size_t Size() const { return static_cast<size_t>(cols) * rows; }
+};
+
+// Half-open rectangle [a0, a1) x [b0, b1) of the sample grid.
+struct SampleRect {
+  int a0 = 0, a1 = 0, b0 = 0, b1 = 0;
+  bool Empty() const { return a0 >= a1 || b0 >= b1; }
+  bool Contains(int a, int b) const { return a >= a0 && a < a1 && b >= b0 && b < b1; }
+  int64_t Area() const { return Empty() ? 0 : int64_t{a1 - a0} * (b1 - b0); }
+};
+
+inline constexpr uint32_t kNoHit = std::numeric_limits<uint32_t>::max();
+
+// Nearest hit of one sample ray: triangle index (kNoHit for a miss) and Embree's (u, v).
+struct RayHit {
+  uint32_t prim = kNoHit;
+  float u = 0, v = 0;
+};
+
+// A mesh in view space with its Embree scene (build quality low: one scene per frame is built and
+// cast against once). Not copyable.
+class ViewScene {
+ public:
+  ViewScene(const std::vector<Eigen::Vector3f>& view_vertices,
+            const std::vector<Triangle>& triangles);
+  ~ViewScene();
+  ViewScene(const ViewScene&) = delete;
+  ViewScene& operator=(const ViewScene&) = delete;
+
+  void* handle() const { return scene_; }  // RTCScene
+  bool empty() const { return empty_; }    // no vertices or no triangles: every ray misses
+  // Bounds of the view-space vertices.
+  const Eigen::Vector3d& min() const { return min_; }
+  const Eigen::Vector3d& max() const { return max_; }
+  // Box of (x/z, y/z) over the vertices; valid only if all_in_front() (every z > 0).
+  bool all_in_front() const { return all_in_front_; }
+  const Eigen::Vector2d& normalized_min() const { return nmin_; }
+  const Eigen::Vector2d& normalized_max() const { return nmax_; }
+
+ private:
+  void* scene_ = nullptr;
+  bool empty_ = true;
+  bool all_in_front_ = false;
+  Eigen::Vector3d min_, max_;
+  Eigen::Vector2d nmin_, nmax_;
+};
+
+// Per sample pixel, the view direction (x', y') of a distorted pinhole camera (NaN where the
+// undistortion fails). Rebuilt only when the intrinsics change (the GT camera is fixed).
+class RayTable {
+ public:
+  // Returns the table for `camera` (distortion must be non-zero), recomputing it if the intrinsics
+  // differ from the cached ones.
+  const std::vector<Eigen::Vector2f>& Get(const PinholeCamera& camera, const SampleGrid& grid,
+                                          int num_threads);
+
+ private:
+  std::array<double, 12> key_{};
+  int key_cols_ = -1, key_rows_ = -1, key_stride_ = -1;
+  std::vector<Eigen::Vector2f> table_;
+};
+
+struct CastStats {
+  SampleRect rect;    // hits are written for every sample inside it; outside it every ray misses
+  uint64_t rays = 0;  // rays given to Embree
+};
+
+// Casts the sample rays of `camera` against `scene` (whose vertices are in this camera's view
+// space). Rays are cast only inside the projection of the mesh's bounds (pinhole: the box of the
+// vertices' (x/z, y/z) when every vertex has z > 0, which bounds the projection of every triangle;
+// otherwise the whole image; orthographic: the box of the vertices' (u, v)), widened by one pixel
+// so float rounding in Embree cannot lose a hit. 8x8 tiles of coherent ray streams
+// (rtcIntersect1M), OpenMP over tiles, FTZ/DAZ on. `hits` must have grid.Size() entries; entries
+// inside the returned rect are overwritten, others are left untouched.
+CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGrid& grid,
+                   RayTable* ray_table, int num_threads, std::vector<RayHit>* hits);
+
+}  // namespace ssme

@@ -1,0 +1,209 @@
+// Ray casting against analytic ray-triangle intersections (issue 3 item 1).
+
+#include "metrics/raycast.h"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+
+namespace ssme {
+namespace {
+
+// Moller-Trumbore in double: the ray parameter and (u, v) weights of v1, v2, or false.
+bool Intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& a,
+               const Eigen::Vector3d& b, const Eigen::Vector3d& c, double* t, double* u,
+               double* v) {
+  const Eigen::Vector3d e1 = b - a, e2 = c - a, p = d.cross(e2);
+  const double det = e1.dot(p);
+  if (std::abs(det) < 1e-15) return false;
+  const Eigen::Vector3d s = o - a, q = s.cross(e1);
+  *u = s.dot(p) / det;
+  *v = d.dot(q) / det;
+  *t = e2.dot(q) / det;
+  return *u >= 0 && *v >= 0 && *u + *v <= 1 && *t > 0;
+}
+
+struct Scene {
+  std::vector<Eigen::Vector3f> vertices;
+  std::vector<Triangle> triangles;
+};
+
+// Two overlapping triangles at different depths (opposite windings) and a small far one.
+Scene TestScene() {
+  Scene s;
+  s.vertices = {{-2, -1.5, 10}, {2.5, -1, 10.5}, {0, 2, 9.5},   // near, CCW
+                {-1, -1, 14},   {1, 3, 13},      {3, -2, 12},   // far, CW
+                {-4, 1, 20},    {-3.5, 2, 20},   {-3, 1, 21}};  // far, small
+  s.triangles = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
+  return s;
+}
+
+// Reference nearest hit of a ray in double.
+RayHit Reference(const Scene& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                 double* min_edge) {
+  RayHit best;
+  double best_t = INFINITY;
+  *min_edge = INFINITY;
+  for (uint32_t i = 0; i < s.triangles.size(); ++i) {
+    double t = 0, u = 0, v = 0;
+    const auto& tri = s.triangles[i];
+    const bool hit =
+        Intersect(o, d, s.vertices[tri[0]].cast<double>(), s.vertices[tri[1]].cast<double>(),
+                  s.vertices[tri[2]].cast<double>(), &t, &u, &v);
+    *min_edge = std::min(*min_edge, std::min({std::abs(u), std::abs(v), std::abs(1 - u - v)}));
+    if (hit && t < best_t) {
+      best_t = t;
+      best.prim = i;
+      best.u = static_cast<float>(u);
+      best.v = static_cast<float>(v);
+    }
+  }
+  return best;
+}
+
+void CompareWithReference(const Scene& s, const Camera& camera, int stride) {
+  const SampleGrid grid(96, 72, stride);
+  std::vector<RayHit> hits(grid.Size(), RayHit{12345u, -1, -1});  // sentinel
+  RayTable table;
+  ViewScene scene(s.vertices, s.triangles);
+  const CastStats stats = CastRays(scene, camera, grid, &table, 2, &hits);
+  CHECK(stats.rays <= grid.Size());
+  int checked = 0, hit_count = 0;
+  for (int b = 0; b < grid.rows; ++b) {
+    for (int a = 0; a < grid.cols; ++a) {
+      const Eigen::Vector2d pixel(grid.U(a), grid.V(b));
+      Eigen::Vector3d o = Eigen::Vector3d::Zero(), d;
+      if (const auto* pin = std::get_if<PinholeCamera>(&camera)) {
+        REQUIRE(pin->ViewRay(pixel, &d));
+      } else {
+        o = Eigen::Vector3d(pixel.x(), pixel.y(), scene.min().z() - 1);
+        d = Eigen::Vector3d(0, 0, 1);
+      }
+      double edge;
+      const RayHit ref = Reference(s, o, d, &edge);
+      const RayHit& got = stats.rect.Contains(a, b) ? hits[grid.Index(a, b)] : RayHit{};
+      if (!stats.rect.Contains(a, b)) {
+        // Outside the rect the buffer is untouched and the reference must miss.
+        CHECK(hits[grid.Index(a, b)].prim == 12345u);
+        CHECK(ref.prim == kNoHit);
+        continue;
+      }
+      if (edge < 1e-4) continue;  // too close to an edge for float rays
+      ++checked;
+      REQUIRE(got.prim == ref.prim);
+      if (ref.prim != kNoHit) {
+        ++hit_count;
+        CHECK(got.u == Approx(ref.u).margin(1e-4));
+        CHECK(got.v == Approx(ref.v).margin(1e-4));
+      }
+    }
+  }
+  CHECK(checked > 60 / (stride * stride));
+  CHECK(hit_count > 100 / (stride * stride));
+}
+
+TEST_CASE("pinhole rays match the analytic nearest hit", "[raycast]") {
+  PinholeCamera cam;
+  cam.fx = 60;
+  cam.fy = 55;
+  cam.cx = 47.5;
+  cam.cy = 35.5;
+  for (int stride : {1, 2, 3}) CompareWithReference(TestScene(), cam, stride);
+}
+
+TEST_CASE("distorted pinhole rays match the analytic nearest hit", "[raycast]") {
+  PinholeCamera cam;
+  cam.fx = 60;
+  cam.fy = 55;
+  cam.cx = 47.5;
+  cam.cy = 35.5;
+  cam.distortion.coeffs = {-0.25, 0.05, 0.002, -0.001, 0.01, 0, 0, 0};
+  CompareWithReference(TestScene(), cam, 1);
+  // The hit point re-projects onto its pixel through the distortion.
+  const SampleGrid grid(96, 72, 1);
+  Scene s = TestScene();
+  ViewScene scene(s.vertices, s.triangles);
+  std::vector<RayHit> hits(grid.Size());
+  RayTable table;
+  CastRays(scene, cam, grid, &table, 1, &hits);
+  int n = 0;
+  for (int b = 0; b < grid.rows; ++b) {
+    for (int a = 0; a < grid.cols; ++a) {
+      const RayHit& h = hits[grid.Index(a, b)];
+      if (h.prim == kNoHit) continue;
+      const auto& tri = s.triangles[h.prim];
+      const Eigen::Vector3d p = (1.0 - h.u - h.v) * s.vertices[tri[0]].cast<double>() +
+                                h.u * s.vertices[tri[1]].cast<double>() +
+                                h.v * s.vertices[tri[2]].cast<double>();
+      Eigen::Vector2d px;
+      REQUIRE(cam.ProjectView(p, &px));
+      CHECK((px - Eigen::Vector2d(a, b)).norm() < 1e-3);
+      ++n;
+    }
+  }
+  CHECK(n > 200);
+}
+
+TEST_CASE("orthographic rays match the analytic nearest hit", "[raycast]") {
+  Scene s;  // screen-space triangles (u, v, depth)
+  s.vertices = {{5, 5, 3}, {80, 10, 4}, {30, 60, 2}, {10, 40, -5}, {90, 65, -4}, {60, 2, -6}};
+  s.triangles = {{0, 1, 2}, {3, 5, 4}};
+  CompareWithReference(s, OrthographicCamera{}, 1);
+  CompareWithReference(s, OrthographicCamera{}, 2);
+}
+
+TEST_CASE("bounding rect culls rays but keeps every hit", "[raycast]") {
+  PinholeCamera cam;
+  cam.fx = cam.fy = 100;
+  cam.cx = 47.5;
+  cam.cy = 35.5;
+  Scene s;  // a small triangle: few rays
+  s.vertices = {{0, 0, 10}, {1, 0, 10}, {0, 1, 10}};
+  s.triangles = {{0, 1, 2}};
+  ViewScene scene(s.vertices, s.triangles);
+  const SampleGrid grid(96, 72, 1);
+  std::vector<RayHit> hits(grid.Size());
+  RayTable table;
+  const CastStats stats = CastRays(scene, cam, grid, &table, 1, &hits);
+  // Projection: u in [47.5, 57.5], v in [35.5, 45.5], widened by one pixel.
+  CHECK(stats.rect.a0 == 47);
+  CHECK(stats.rect.a1 == 59);
+  CHECK(stats.rect.b0 == 35);
+  CHECK(stats.rect.b1 == 47);
+  CHECK(stats.rays == 12 * 12);
+  // A mesh behind the camera: no rays are lost to culling, all miss.
+  Scene back = s;
+  for (auto& v : back.vertices) v.z() = -10;
+  back.vertices[0].z() = 5;  // straddles z = 0: the whole image is cast
+  ViewScene straddle(back.vertices, back.triangles);
+  const CastStats all = CastRays(straddle, cam, grid, &table, 2, &hits);
+  CHECK(all.rays == grid.Size());
+}
+
+TEST_CASE("a pixel whose undistortion fails is a miss", "[raycast]") {
+  PinholeCamera cam;
+  cam.fx = cam.fy = 20;
+  cam.cx = cam.cy = 10;
+  cam.distortion.coeffs = {-1.5, 0, 0, 0, 0, 0, 0, 0};  // folds over beyond r ~ 0.47
+  Scene s;                                              // a huge plane in front of the camera
+  s.vertices = {{-100, -100, 1}, {100, -100, 1}, {0, 200, 1}};
+  s.triangles = {{0, 1, 2}};
+  ViewScene scene(s.vertices, s.triangles);
+  const SampleGrid grid(21, 21, 1);
+  std::vector<RayHit> hits(grid.Size());
+  RayTable table;
+  CastRays(scene, cam, grid, &table, 1, &hits);
+  int misses = 0;
+  for (int b = 0; b < grid.rows; ++b) {
+    for (int a = 0; a < grid.cols; ++a) {
+      Eigen::Vector3d d;
+      const bool ok = cam.ViewRay({double(a), double(b)}, &d);
+      CHECK((hits[grid.Index(a, b)].prim != kNoHit) == ok);
+      misses += !ok;
+    }
+  }
+  CHECK(misses > 0);
+  CHECK(hits[grid.Index(10, 10)].prim == 0);
+}
+
+}  // namespace
+}  // namespace ssme
