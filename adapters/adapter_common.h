@@ -1,0 +1,90 @@
+#pragma once
+
+// Internals shared by the adapters (not part of the public adapter API): JSON number helpers, the
+// per-adapter frame converters and the pixel-grid folding every adapter uses to express its camera
+// in GT pixels (SPEC 5).
+
+#include <Eigen/Core>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/sequence.h"
+
+namespace ssme {
+namespace adapter_internal {
+
+// Every number of `value` (nested arrays are flattened row-major, so numpy's .tolist() of a
+// (3,3), (1,3,3), (3,1) or (3,) array all work) as exactly `count` finite doubles, else InputError
+// "<where>: <what>".
+std::vector<double> FlattenNumbers(const nlohmann::ordered_json& value, size_t count,
+                                   const std::string& where);
+Eigen::Matrix3d Matrix3FromJson(const nlohmann::ordered_json& value, const std::string& where);
+Eigen::Vector3d Vector3FromJson(const nlohmann::ordered_json& value, const std::string& where);
+double NumberFromJson(const nlohmann::ordered_json& value, const std::string& where);
+// object[key], InputError naming `where` and the key when it is absent.
+const nlohmann::ordered_json& Member(const nlohmann::ordered_json& object, const std::string& key,
+                                     const std::string& where);
+
+// A camera whose pixels are p_gt = scale .* p + offset of the camera's own pixels p (per axis):
+// fx' = sx fx, cx' = sx cx + ox (likewise y). Distortion acts on normalised coordinates and is
+// unchanged.
+PinholeCamera FoldPixelAffine(const PinholeCamera& camera, double sx, double sy, double ox,
+                              double oy);
+
+// A 3x3 pixel transform [[M, m], [0, 0, 1]] (column vectors). InputError naming `where` if the last
+// row is not (0, 0, 1) within 1e-9 or M is singular.
+void CheckAffine(const Eigen::Matrix3d& transform, const std::string& where);
+
+// A pinhole camera (zero skew, K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], cam_from_world) whose
+// pixels are mapped by the affine `pixel_transform` T (3x3, column vectors: p' = T [p; 1]). T K is
+// written as K' Q with Q a rotation about the optical axis (RQ decomposition of T's 2x2 block), so
+// the result is K' with cam_from_world' = Q cam_from_world. InputError naming `where` if T is not
+// affine, reflects (det <= 0) or introduces skew (|skew| > 1e-6 max(fx', fy')), i.e. T must be a
+// rotation + per-axis scale + translation, as the similarity crops of HRN / DECA are.
+PinholeCamera TransformPixels(const PinholeCamera& camera, const Eigen::Matrix3d& pixel_transform,
+                              const std::string& where);
+
+// The ortho_crop camera (SPEC 5) of cam [s, tx, ty], tform (original -> crop pixels), crop_size and
+// prescale: (u, v, depth) = A X + b with
+//   (u, v) = (M c + m) / prescale, [M m] = inv(tform), c = (crop_size / 2) (s (X + tx) + 1,
+//   1 - s (Y + ty)), depth = -s Z.
+OrthographicCamera OrthoCropCamera(double s, double tx, double ty, const Eigen::Matrix3d& tform,
+                                   double crop_size, double prescale);
+
+// The hrn camera (docs/adapters.md): R0 = diag(1, -1, -1), t0 = (0, 0, camera_distance),
+// K_crop = [[f, 0, c], [0, f, crop_size - 1 - c], [0, 0, 1]], mapped to original pixels by
+// inv(tform) (TransformPixels).
+PinholeCamera HrnCamera(double focal, double center, double camera_distance, double crop_size,
+                        const Eigen::Matrix3d& tform, const std::string& where);
+
+// Converts a predicted mesh's vertices (as read from `file`) into the frame the metrics consume.
+// Implementations are immutable after construction (LoadFrame runs concurrently).
+class FrameConverter {
+ public:
+  virtual ~FrameConverter() = default;
+  virtual MeshFrame Convert(std::vector<Eigen::Vector3f> vertices, const std::string& frame,
+                            const std::string& file) const = 0;
+};
+
+struct AdapterContext {
+  std::string seq_dir;              // <method>/<sequence id>
+  int gt_width = 0, gt_height = 0;  // GT evaluation image (benchmark.json image_size)
+  const nlohmann::ordered_json* options = nullptr;  // method.json options (validated)
+  // (frame name, mesh file) of every present frame, in GT order.
+  std::vector<std::pair<std::string, std::string>> present;
+};
+
+// Each factory reads the adapter's side files up front and throws InputError naming the file and
+// the frame when a present mesh has no camera / cams / crop entry.
+std::unique_ptr<const FrameConverter> MakePerspectiveConverter(const AdapterContext& context);
+std::unique_ptr<const FrameConverter> MakeScreenConverter(const AdapterContext& context);
+std::unique_ptr<const FrameConverter> MakeOrthoCropConverter(const AdapterContext& context);
+std::unique_ptr<const FrameConverter> MakeMptConverter(const AdapterContext& context);
+std::unique_ptr<const FrameConverter> MakeHrnConverter(const AdapterContext& context);
+
+}  // namespace adapter_internal
+}  // namespace ssme
