@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# benchmark/demo.sh <build-dir> [extra ssme_eval args]
+# Evaluates the simulated trackers on the synthetic Multiface-style demo subset (synthetic/README.md):
+# generates it into <build-dir>/demo_data when missing or made by another ssme_synth build, then runs
+#   <build-dir>/benchmark/ssme_eval --gt <build-dir>/demo_data/gt --pred <build-dir>/demo_data/pred
+#                                   --out ssme_out [extra args]
+# Environment: SSME_DEMO_OUT (default ssme_out), SSME_DEMO_SEED (default 1).
+set -euo pipefail
+
+if [ $# -lt 1 ]; then
+  echo "usage: benchmark/demo.sh <build-dir> [extra ssme_eval args]" >&2
+  exit 2
+fi
+BUILD=$1
+shift
+OUT=${SSME_DEMO_OUT:-ssme_out}
+SEED=${SSME_DEMO_SEED:-1}
+SYNTH="$BUILD/synthetic/ssme_synth"
+EVAL="$BUILD/benchmark/ssme_eval"
+DATA="$BUILD/demo_data"
+
+for tool in "$SYNTH" "$EVAL"; do
+  if [ ! -x "$tool" ]; then
+    echo "demo.sh: $tool does not exist: build it first (./run build, or" >&2
+    echo "         cmake --build $BUILD --target $(basename "$tool"))" >&2
+    exit 1
+  fi
+done
+
+# The stamp ties the data to the generator binary and the seed, so a rebuilt generator regenerates.
+STAMP="seed=$SEED synth=$(sha256sum "$SYNTH" | cut -d' ' -f1)"
+if [ ! -f "$DATA/.stamp" ] || [ "$(cat "$DATA/.stamp")" != "$STAMP" ]; then
+  echo "[demo] generating the synthetic demo subset into $DATA" >&2
+  rm -rf "$DATA.tmp"
+  "$SYNTH" --size demo --seed "$SEED" --out "$DATA.tmp"
+  echo "$STAMP" > "$DATA.tmp/.stamp"
+  rm -rf "$DATA"
+  mv "$DATA.tmp" "$DATA"
+else
+  echo "[demo] using the synthetic demo subset in $DATA" >&2
+fi
+
+start=$(date +%s)
+"$EVAL" --gt "$DATA/gt" --pred "$DATA/pred" --out "$OUT" "$@"
+end=$(date +%s)
+echo "[demo] ssme_eval took $((end - start)) s" >&2
+echo "[demo] report: $OUT/ (leaderboard.json, results/*.json and the reports beside them)" >&2
+for f in "$OUT/report.html" "$OUT/leaderboard.md"; do
+  [ -f "$f" ] && echo "[demo]   $f" >&2
+done
+exit 0
