@@ -1,0 +1,163 @@
+// bench_chamfer: the scan-to-mesh distance of one frame (SPEC 3) at Multiface scale, on one core:
+// 7306 GT vertices (UV ellipsoid with a nose) against a ~10k-triangle prediction of the same
+// shape in another tessellation, smoothly deformed by up to 1 mm and moved by a similarity, with
+// keypoints from the nearest vertices of each tessellation (so the keypoint fit is a few mm off).
+// Full ICP (similarity, tolerance 1e-4, cap 200) over the "face" region. Prints the median and
+// minimum wall time per frame over several runs and the ICP iterations. Target: <= 20 ms.
+
+#include <fmt/format.h>
+#include <omp.h>
+#include <tbb/global_control.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <ctime>
+#include <vector>
+
+#include "core/sequence.h"
+#include "core/topology.h"
+#include "metrics/chamfer.h"
+
+namespace {
+
+using ssme::Triangle;
+using V = Eigen::Vector3d;
+
+struct Mesh {
+  std::vector<V> directions;
+  std::vector<Eigen::Vector3f> vertices;
+  std::vector<Triangle> triangles;
+};
+
+// UV sphere: (rings - 1) * segments + 2 vertices, 2 * segments * (rings - 1) triangles.
+Mesh UvSphere(int rings, int segments) {
+  Mesh m;
+  m.directions.push_back({0, 1, 0});
+  for (int i = 1; i < rings; ++i) {
+    const double th = M_PI * i / rings;
+    for (int j = 0; j < segments; ++j) {
+      const double ph = 2 * M_PI * j / segments;
+      m.directions.push_back(
+          {std::sin(th) * std::sin(ph), std::cos(th), std::sin(th) * std::cos(ph)});
+    }
+  }
+  m.directions.push_back({0, -1, 0});
+  const uint32_t south = m.directions.size() - 1;
+  auto ring = [&](int i, int j) { return uint32_t(1 + (i - 1) * segments + (j % segments)); };
+  for (int j = 0; j < segments; ++j) m.triangles.push_back({0, ring(1, j), ring(1, j + 1)});
+  for (int i = 1; i + 1 < rings; ++i) {
+    for (int j = 0; j < segments; ++j) {
+      m.triangles.push_back({ring(i, j), ring(i + 1, j), ring(i + 1, j + 1)});
+      m.triangles.push_back({ring(i, j), ring(i + 1, j + 1), ring(i, j + 1)});
+    }
+  }
+  for (int j = 0; j < segments; ++j) {
+    m.triangles.push_back({south, ring(rings - 1, j + 1), ring(rings - 1, j)});
+  }
+  return m;
+}
+
+V Head(const V& u, double deform) {
+  const double angle = std::acos(std::clamp(u.z(), -1.0, 1.0));
+  const double nose = 15 * std::exp(-angle * angle / (2 * 0.25 * 0.25));
+  const double wobble = deform * std::sin(5 * u.x()) * std::cos(4 * u.y());
+  return 80 * V(1, 1.25, 0.9).cwiseProduct(u) + (nose + wobble) * u;
+}
+
+ssme::Topology MakeTopology(const Mesh& m) {
+  ssme::Topology t;
+  t.name = "bench";
+  t.num_vertices = m.directions.size();
+  t.region_names = {"face"};
+  t.region_vertices = {{}};
+  for (uint32_t i = 0; i < m.directions.size(); ++i) {
+    if (m.directions[i].z() > 0.3) t.region_vertices[0].push_back(i);
+  }
+  const double xy[7][2] = {{-0.5, 0.3}, {-0.15, 0.3},   {0.15, 0.3},  {0.5, 0.3},
+                           {0, -0.15},  {-0.25, -0.45}, {0.25, -0.45}};
+  for (auto& p : xy) {
+    const V d(p[0], p[1], std::sqrt(1 - p[0] * p[0] - p[1] * p[1]));
+    uint32_t best = 0;
+    for (uint32_t i = 0; i < m.directions.size(); ++i) {
+      if (m.directions[i].dot(d) > m.directions[best].dot(d)) best = i;
+    }
+    ssme::SurfacePoint sp;
+    sp.vertices = {best, best, best};
+    t.keypoints7.push_back(sp);
+  }
+  return t;
+}
+
+double CpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  omp_set_num_threads(1);
+  tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+
+  Mesh gt = UvSphere(84, 88);
+  for (const V& u : gt.directions) gt.vertices.push_back(Head(u, 0).cast<float>());
+  Mesh pred = UvSphere(70, 72);
+  ssme::Sim3d move;
+  move.scale = 1.07;
+  move.rotation = Eigen::AngleAxisd(0.6, V(1, 2, 3).normalized()).toRotationMatrix();
+  move.translation = V(30, -20, 500);
+  for (const V& u : pred.directions) pred.vertices.push_back((move * Head(u, 1.0)).cast<float>());
+  const ssme::Topology gt_topo = MakeTopology(gt), pred_topo = MakeTopology(pred);
+
+  std::vector<std::optional<ssme::MeshFrame>> gt_frames(1), pred_frames(1);
+  gt_frames[0].emplace();
+  gt_frames[0]->vertices = gt.vertices;
+  pred_frames[0].emplace();
+  pred_frames[0]->vertices = pred.vertices;
+  const ssme::InMemoryFrameSource gt_source(gt.triangles, gt_frames);
+  const ssme::InMemoryFrameSource pred_source(pred.triangles, pred_frames);
+  ssme::CdInput input;
+  input.gt = &gt_source;
+  input.pred = &pred_source;
+  input.gt_topology = &gt_topo;
+  input.pred_topology = &pred_topo;
+  input.regions = {"face"};
+  ssme::CdOptions options;
+  options.num_threads = 1;
+  if (argc > 1) options.max_iterations = std::atoi(argv[1]);  // for profiling the fixed cost
+
+  fmt::print(
+      "bench_chamfer: {} GT vertices ({} in the alignment set), prediction {} vertices / {} "
+      "triangles, 1 thread\n",
+      gt.vertices.size(), gt_topo.region_vertices[0].size(), pred.vertices.size(),
+      pred.triangles.size());
+  // Wall time, and the process CPU time: on a shared machine the latter is what one idle core
+  // would take (the wall time includes waiting for the core).
+  std::vector<double> ms, cpu_ms;
+  ssme::CdSequenceResult result;
+  for (int run = 0; run < 9; ++run) {
+    const double cpu_start = CpuMs();
+    const auto start = std::chrono::steady_clock::now();
+    result = ssme::ComputeCdSequence(input, options);
+    const auto stop = std::chrono::steady_clock::now();
+    ms.push_back(std::chrono::duration<double, std::milli>(stop - start).count());
+    cpu_ms.push_back(CpuMs() - cpu_start);
+  }
+  const ssme::CdFrameResult& f = result.frames.at(0);
+  std::sort(ms.begin(), ms.end());
+  std::sort(cpu_ms.begin(), cpu_ms.end());
+  fmt::print(
+      "ICP iterations {} (converged {}), final msd {:.6g} mm^2, face CD mean {:.4f} mm, "
+      "scale {:.6f} (expected {:.6f})\n",
+      f.iterations, f.converged, f.final_msd, result.regions[0].cd->mean, f.gt_from_pred.scale,
+      1 / move.scale);
+  fmt::print(
+      "ms per frame: median {:.2f}, min {:.2f} wall; median {:.2f}, min {:.2f} CPU; over {} "
+      "runs (target <= 20)\n",
+      ms[ms.size() / 2], ms.front(), cpu_ms[cpu_ms.size() / 2], cpu_ms.front(), ms.size());
+  return 0;
+}

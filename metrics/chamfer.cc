@@ -1,0 +1,491 @@
+#include "metrics/chamfer.h"
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "metrics/closest_point.h"
+
+namespace ssme {
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+int ThreadCount(const CdOptions& options) {
+  return options.num_threads > 0 ? options.num_threads : omp_get_max_threads();
+}
+
+std::vector<Eigen::Vector3d> ToDouble(const std::vector<Eigen::Vector3f>& v) {
+  std::vector<Eigen::Vector3d> out(v.size());
+  for (size_t i = 0; i < v.size(); ++i) out[i] = v[i].cast<double>();
+  return out;
+}
+
+std::vector<Eigen::Vector3d> EvaluateKeypoints(const Topology& topology,
+                                               const std::vector<Eigen::Vector3f>& vertices,
+                                               const std::string& what,
+                                               const std::string& frame_name) {
+  if (topology.keypoints7.size() != kNumKeypoints) {
+    throw InputError(
+        fmt::format("frame {}: the {} topology '{}' has {} keypoints7 entries, the CD "
+                    "alignment needs {}",
+                    frame_name, what, topology.name, topology.keypoints7.size(), kNumKeypoints));
+  }
+  std::vector<Eigen::Vector3d> points;
+  for (int k = 0; k < kNumKeypoints; ++k) {
+    for (uint32_t v : topology.keypoints7[k].vertices) {
+      if (v >= vertices.size()) {
+        throw InputError(
+            fmt::format("frame {}: {} keypoint {} uses vertex {} but the mesh has {} "
+                        "vertices",
+                        frame_name, what, k, v, vertices.size()));
+      }
+    }
+    points.push_back(topology.keypoints7[k].Evaluate(vertices));
+  }
+  return points;
+}
+
+// Per-vertex closest points of GT points on T(P), via the query T^{-1}(g) on P (header).
+struct Matches {
+  std::vector<double> distance;                      // in GT units
+  std::vector<Eigen::Vector3d> point;                // on T(P), GT frame
+  std::vector<uint32_t> triangle;                    // of P
+  std::vector<ClosestPointIndex::NearCache> caches;  // per point, for the ICP loop
+};
+
+void QueryMatches(const ClosestPointIndex& index, const Sim3d& gt_from_pred,
+                  const std::vector<Eigen::Vector3d>& gt, const std::vector<uint32_t>& ids,
+                  bool cached, int threads, Matches* m) {
+  const Sim3d pred_from_gt = gt_from_pred.Inverse();
+  const int n = static_cast<int>(ids.size());
+  m->distance.resize(n);
+  m->point.resize(n);
+  m->triangle.resize(n);
+  if (cached) m->caches.resize(n);
+#pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d x = pred_from_gt * gt[ids[i]];
+    const ClosestPoint c = cached ? index.QueryNear(x, &m->caches[i]) : index.Query(x);
+    m->distance[i] = gt_from_pred.scale * c.distance;
+    m->point[i] = gt_from_pred * c.point;
+    m->triangle[i] = c.triangle;
+  }
+}
+
+double MeanSquared(const std::vector<double>& d) {
+  double sum = 0;
+  for (double x : d) sum += x * x;
+  return sum / static_cast<double>(d.size());
+}
+
+std::vector<Eigen::Vector3d> AreaWeightedNormals(const std::vector<Eigen::Vector3d>& v,
+                                                 const std::vector<Triangle>& triangles) {
+  std::vector<Eigen::Vector3d> n(v.size(), Eigen::Vector3d::Zero());
+  for (const Triangle& t : triangles) {
+    const Eigen::Vector3d c = (v[t[1]] - v[t[0]]).cross(v[t[2]] - v[t[0]]);
+    for (uint32_t k : t) n[k] += c;
+  }
+  return n;
+}
+
+// Everything one evaluated frame contributes to the sequence statistics.
+struct FrameOutcome {
+  CdFrameResult result;
+  std::vector<double> distances;       // per GT vertex
+  std::vector<double> normal_deg;      // per GT vertex, NaN where left out
+  std::vector<double> pred_distances;  // per predicted vertex used by a triangle
+  std::vector<uint32_t> pred_masks;    // their GT region masks
+};
+
+struct SequenceContext {
+  const CdInput* input;
+  const CdOptions* options;
+  std::vector<uint32_t> region_masks;      // GT vertex -> region bits
+  std::vector<uint32_t> alignment_region;  // vertex ids of "region:<name>", if that form
+  bool now_crop = false;
+};
+
+FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
+  const CdInput& in = *ctx.input;
+  const CdOptions& opt = *ctx.options;
+  const int threads = ThreadCount(opt);
+  const std::string name = in.gt->FrameName(t);
+  const MeshFrame gt_frame = in.gt->LoadFrame(t);
+  const MeshFrame pred_frame = in.pred->LoadFrame(t);
+  const std::vector<Triangle>& gt_triangles = in.gt->Triangles();
+  const std::vector<Triangle>& pred_triangles = in.pred->Triangles();
+  ValidateMesh(TriangleMesh{gt_frame.vertices, gt_triangles, {}}, "GT frame " + name);
+  ValidateMesh(TriangleMesh{pred_frame.vertices, pred_triangles, {}}, "predicted frame " + name);
+  if (in.gt_topology->num_vertices != 0 &&
+      gt_frame.vertices.size() != in.gt_topology->num_vertices) {
+    throw InputError(fmt::format("GT frame {}: {} vertices, the GT topology '{}' has {}", name,
+                                 gt_frame.vertices.size(), in.gt_topology->name,
+                                 in.gt_topology->num_vertices));
+  }
+  if (in.pred_topology->num_vertices != 0 &&
+      pred_frame.vertices.size() != in.pred_topology->num_vertices) {
+    throw InputError(fmt::format(
+        "predicted frame {}: {} vertices, the prediction topology '{}' "
+        "has {}",
+        name, pred_frame.vertices.size(), in.pred_topology->name, in.pred_topology->num_vertices));
+  }
+  if (pred_triangles.empty()) {
+    throw InputError(fmt::format("predicted frame {}: the prediction has no triangles", name));
+  }
+  const std::vector<Eigen::Vector3d> gt = ToDouble(gt_frame.vertices);
+
+  // Alignment set.
+  std::vector<uint32_t> align_ids;
+  if (ctx.now_crop) {
+    align_ids = NowCropVertices(gt_frame.vertices,
+                                EvaluateKeypoints(*in.gt_topology, gt_frame.vertices, "GT", name));
+  } else {
+    align_ids = ctx.alignment_region;
+    for (uint32_t v : align_ids) {
+      if (v >= gt.size()) {
+        throw InputError(fmt::format("GT frame {}: alignment-set vertex {} but the mesh has {}",
+                                     name, v, gt.size()));
+      }
+    }
+  }
+  if (align_ids.empty()) {
+    throw InputError(
+        fmt::format("frame {}: the CD alignment set '{}' is empty", name, opt.alignment_set));
+  }
+  std::vector<Eigen::Vector3d> align_gt(align_ids.size());
+  for (size_t i = 0; i < align_ids.size(); ++i) align_gt[i] = gt[align_ids[i]];
+
+  FrameOutcome out;
+  CdFrameResult& r = out.result;
+  r.frame = static_cast<int>(t);
+  r.frame_name = name;
+  r.alignment_size = align_ids.size();
+
+  // 1. Keypoint alignment.
+  const bool with_scale = opt.alignment == CdAlignment::kSimilarity;
+  Sim3d T;
+  if (opt.alignment != CdAlignment::kNone) {
+    const auto pk = EvaluateKeypoints(*in.pred_topology, pred_frame.vertices, "predicted", name);
+    const auto gk = EvaluateKeypoints(*in.gt_topology, gt_frame.vertices, "GT", name);
+    T = EstimateSimilarity(pk, gk, with_scale, fmt::format("frame {}: keypoint alignment", name))
+            .target_from_source;
+  }
+
+  const ClosestPointIndex index(ToDouble(pred_frame.vertices), pred_triangles);
+
+  // 2. ICP (stopping rule in the header).
+  Matches m;
+  QueryMatches(index, T, gt, align_ids, true, threads, &m);
+  double msd = MeanSquared(m.distance);
+  if (opt.alignment == CdAlignment::kNone) {
+    r.converged = true;
+  } else {
+    for (int k = 1; k <= opt.max_iterations; ++k) {
+      const Sim3d delta = EstimateSimilarity(m.point, align_gt, with_scale,
+                                             fmt::format("frame {}: ICP iteration {}", name, k))
+                              .target_from_source;
+      T = delta * T;
+      QueryMatches(index, T, gt, align_ids, true, threads, &m);
+      const double next = MeanSquared(m.distance);
+      r.iterations = k;
+      const bool stop = msd - next <= opt.tolerance * msd;
+      msd = next;
+      if (stop) {
+        r.converged = true;
+        break;
+      }
+    }
+  }
+  r.gt_from_pred = T;
+  r.final_msd = msd;
+
+  // 3. Distances of every GT vertex (the alignment set's are those of the last ICP query).
+  out.distances.assign(gt.size(), std::numeric_limits<double>::quiet_NaN());
+  std::vector<uint32_t> triangle_of(gt.size(), 0);
+  std::vector<char> done(gt.size(), 0);
+  for (size_t i = 0; i < align_ids.size(); ++i) {
+    out.distances[align_ids[i]] = m.distance[i];
+    triangle_of[align_ids[i]] = m.triangle[i];
+    done[align_ids[i]] = 1;
+  }
+  std::vector<uint32_t> rest;
+  for (uint32_t i = 0; i < gt.size(); ++i) {
+    if (!done[i]) rest.push_back(i);
+  }
+  Matches mr;
+  QueryMatches(index, T, gt, rest, false, threads, &mr);
+  for (size_t i = 0; i < rest.size(); ++i) {
+    out.distances[rest[i]] = mr.distance[i];
+    triangle_of[rest[i]] = mr.triangle[i];
+  }
+
+  if (opt.normal_error) {
+    const std::vector<Eigen::Vector3d> gt_normals = AreaWeightedNormals(gt, gt_triangles);
+    const std::vector<Eigen::Vector3d>& pv = index.Vertices();
+    out.normal_deg.assign(gt.size(), std::numeric_limits<double>::quiet_NaN());
+    for (size_t i = 0; i < gt.size(); ++i) {
+      const Triangle& tri = pred_triangles[triangle_of[i]];
+      // A positive scale keeps directions: the normal of T(P) is R n.
+      const Eigen::Vector3d np =
+          T.rotation * (pv[tri[1]] - pv[tri[0]]).cross(pv[tri[2]] - pv[tri[0]]);
+      const Eigen::Vector3d& ng = gt_normals[i];
+      if (!(np.squaredNorm() > 0) || !(ng.squaredNorm() > 0)) continue;
+      out.normal_deg[i] = std::atan2(ng.cross(np).norm(), std::abs(ng.dot(np))) * kRadToDeg;
+    }
+  }
+
+  if (opt.symmetric) {
+    const ClosestPointIndex gt_index(gt, gt_triangles);
+    std::vector<char> used(pred_frame.vertices.size(), 0);
+    for (const Triangle& tri : pred_triangles) {
+      for (uint32_t v : tri) used[v] = 1;
+    }
+    std::vector<uint32_t> ids;
+    for (uint32_t v = 0; v < used.size(); ++v) {
+      if (used[v]) ids.push_back(v);
+    }
+    const int n = static_cast<int>(ids.size());
+    out.pred_distances.resize(n);
+    out.pred_masks.resize(n);
+    const std::vector<Eigen::Vector3d>& pv = index.Vertices();
+#pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
+    for (int j = 0; j < n; ++j) {
+      const ClosestPoint c = gt_index.Query(T * pv[ids[j]]);
+      const Triangle& tri = gt_triangles[c.triangle];
+      int best = 0;
+      for (int k = 1; k < 3; ++k) {
+        if (c.bary[k] > c.bary[best]) best = k;
+      }
+      out.pred_distances[j] = c.distance;
+      out.pred_masks[j] = tri[best] < ctx.region_masks.size() ? ctx.region_masks[tri[best]] : 0;
+    }
+  }
+
+  if (in.export_frame == static_cast<int>(t)) {
+    r.distances.assign(out.distances.begin(), out.distances.end());
+  }
+  return out;
+}
+
+CdStats PooledStats(std::vector<double> values) {
+  CdStats s;
+  s.count = values.size();
+  double sum = 0;
+  for (double v : values) sum += v;
+  s.mean = sum / static_cast<double>(values.size());
+  double sq = 0;
+  for (double v : values) sq += (v - s.mean) * (v - s.mean);
+  s.std = std::sqrt(sq / static_cast<double>(values.size()));
+  const size_t half = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + half, values.end());
+  const double upper = values[half];
+  if (values.size() % 2 == 1) {
+    s.median = upper;
+  } else {
+    const double lower = *std::max_element(values.begin(), values.begin() + half);
+    s.median = 0.5 * (lower + upper);
+  }
+  return s;
+}
+
+}  // namespace
+
+std::vector<uint32_t> NowCropVertices(const std::vector<Eigen::Vector3f>& gt_vertices,
+                                      const std::vector<Eigen::Vector3d>& L) {
+  if (L.size() != kNumKeypoints) {
+    throw InputError(fmt::format("NoW crop: {} keypoints, {} needed", L.size(), kNumKeypoints));
+  }
+  const Eigen::Vector3d eyes_inner = 0.5 * (L[1] + L[2]);
+  const Eigen::Vector3d centre = L[4] + 0.3 * (eyes_inner - L[4]);
+  const double radius = 1.4 * ((L[0] - L[3]).norm() + (eyes_inner - L[4]).norm()) / 2;
+  std::vector<uint32_t> ids;
+  for (uint32_t i = 0; i < gt_vertices.size(); ++i) {
+    if ((gt_vertices[i].cast<double>() - centre).norm() <= radius) ids.push_back(i);
+  }
+  return ids;
+}
+
+CdSequenceResult ComputeCdSequence(const CdInput& input, const CdOptions& options) {
+  if (input.gt == nullptr || input.pred == nullptr || input.gt_topology == nullptr ||
+      input.pred_topology == nullptr) {
+    throw std::invalid_argument("ComputeCdSequence: gt, pred and both topologies are required");
+  }
+  if (options.frame_step < 1) {
+    throw UsageError(fmt::format("CD frame step {} must be >= 1", options.frame_step));
+  }
+  if (options.max_iterations < 0 || !(options.tolerance >= 0)) {
+    throw UsageError(
+        fmt::format("CD ICP options: max_iterations {} must be >= 0 and tolerance {} "
+                    ">= 0",
+                    options.max_iterations, options.tolerance));
+  }
+  if (input.gt->NumFrames() != input.pred->NumFrames()) {
+    throw InputError(fmt::format("CD: the GT has {} frames but the prediction {} frame slots",
+                                 input.gt->NumFrames(), input.pred->NumFrames()));
+  }
+  const Topology& gt_topo = *input.gt_topology;
+  SequenceContext ctx;
+  ctx.input = &input;
+  ctx.options = &options;
+  ctx.region_masks = gt_topo.VertexRegionMasks();
+  const std::string& set = options.alignment_set;
+  if (set == "now_crop") {
+    ctx.now_crop = true;
+  } else if (set.rfind("region:", 0) == 0) {
+    const std::string region = set.substr(7);
+    const int r = gt_topo.RegionIndex(region);
+    if (r < 0) {
+      throw InputError(fmt::format("CD alignment set '{}': the GT topology '{}' has no region '{}'",
+                                   set, gt_topo.name, region));
+    }
+    ctx.alignment_region = gt_topo.region_vertices[r];
+    std::sort(ctx.alignment_region.begin(), ctx.alignment_region.end());
+    ctx.alignment_region.erase(
+        std::unique(ctx.alignment_region.begin(), ctx.alignment_region.end()),
+        ctx.alignment_region.end());
+  } else {
+    throw UsageError(
+        fmt::format("CD alignment set '{}': expected \"region:<name>\" or \"now_crop\"", set));
+  }
+
+  // Requested regions: GT vertex lists (index into gt_topo) or a null reason.
+  const size_t num_regions = input.regions.size();
+  std::vector<int> region_index(num_regions, -1);
+  CdSequenceResult result;
+  result.regions.resize(num_regions);
+  for (size_t k = 0; k < num_regions; ++k) {
+    CdRegionResult& rr = result.regions[k];
+    rr.name = input.regions[k];
+    const int r = gt_topo.RegionIndex(rr.name);
+    if (r < 0) {
+      rr.null_reason = "not defined by the GT topology";
+    } else if (!input.pred_topology->HasRegion(rr.name)) {
+      rr.null_reason = "not modelled by the prediction";
+    } else if (gt_topo.region_vertices[r].empty()) {
+      rr.null_reason = "the region has no GT vertices";
+    } else {
+      region_index[k] = r;
+    }
+  }
+
+  std::vector<std::vector<double>> pooled(num_regions);
+  std::vector<double> normal_sum(num_regions, 0), pred_sum(num_regions, 0);
+  std::vector<uint64_t> normal_count(num_regions, 0), pred_count(num_regions, 0);
+  for (size_t t = 0; t < input.gt->NumFrames(); t += options.frame_step) {
+    if (!input.pred->HasFrame(t)) {
+      result.skipped_frames.push_back(static_cast<int>(t));
+      continue;
+    }
+    FrameOutcome f = EvaluateFrame(ctx, t);
+    for (size_t k = 0; k < num_regions; ++k) {
+      const int r = region_index[k];
+      if (r < 0) continue;
+      for (uint32_t v : gt_topo.region_vertices[r]) {
+        if (v >= f.distances.size()) {
+          throw InputError(fmt::format("GT frame {}: region '{}' has vertex {} but the mesh has {}",
+                                       f.result.frame_name, gt_topo.region_names[r], v,
+                                       f.distances.size()));
+        }
+        pooled[k].push_back(f.distances[v]);
+        if (options.normal_error && !std::isnan(f.normal_deg[v])) {
+          normal_sum[k] += f.normal_deg[v];
+          ++normal_count[k];
+        }
+      }
+      for (size_t j = 0; j < f.pred_distances.size(); ++j) {
+        if (f.pred_masks[j] >> r & 1u) {
+          pred_sum[k] += f.pred_distances[j];
+          ++pred_count[k];
+        }
+      }
+    }
+    result.frames.push_back(std::move(f.result));
+  }
+
+  for (size_t k = 0; k < num_regions; ++k) {
+    CdRegionResult& rr = result.regions[k];
+    if (region_index[k] < 0) continue;
+    if (pooled[k].empty()) {
+      rr.null_reason = "no evaluated frame (every predicted frame is missing)";
+      continue;
+    }
+    rr.cd = PooledStats(std::move(pooled[k]));
+    if (options.symmetric && pred_count[k] > 0) {
+      rr.symmetric_cd = 0.5 * (rr.cd->mean + pred_sum[k] / static_cast<double>(pred_count[k]));
+    }
+    if (options.normal_error && normal_count[k] > 0) {
+      rr.normal_error_deg = normal_sum[k] / static_cast<double>(normal_count[k]);
+    }
+  }
+  return result;
+}
+
+void WriteErrorPly(const std::string& path, const std::vector<Eigen::Vector3f>& vertices,
+                   const std::vector<Triangle>& triangles, const std::vector<float>& errors,
+                   double color_max) {
+  static_assert(std::endian::native == std::endian::little, "the PLY writer assumes little endian");
+  if (errors.size() != vertices.size()) {
+    throw InputError(
+        fmt::format("{}: {} errors for {} vertices", path, errors.size(), vertices.size()));
+  }
+  if (!(color_max > 0)) {
+    color_max = 0;
+    for (float e : errors) {
+      if (std::isfinite(e)) color_max = std::max(color_max, static_cast<double>(e));
+    }
+    if (!(color_max > 0)) color_max = 1;
+  }
+  cv::Mat levels(1, static_cast<int>(std::max<size_t>(errors.size(), 1)), CV_8UC1, cv::Scalar(0));
+  for (size_t i = 0; i < errors.size(); ++i) {
+    const double x = std::isfinite(errors[i]) ? std::clamp(errors[i] / color_max, 0.0, 1.0) : 0.0;
+    levels.at<uint8_t>(0, static_cast<int>(i)) = static_cast<uint8_t>(std::lround(255 * x));
+  }
+  cv::Mat colours;
+  cv::applyColorMap(levels, colours, cv::COLORMAP_TURBO);  // BGR
+
+  std::ofstream file(path, std::ios::binary);
+  if (!file) throw InputError(fmt::format("{}: cannot open for writing", path));
+  file << "ply\nformat binary_little_endian 1.0\n"
+       << "comment per-vertex scan-to-mesh distance; colour = TURBO(error / " << color_max << ")\n"
+       << "element vertex " << vertices.size() << "\n"
+       << "property float x\nproperty float y\nproperty float z\nproperty float error\n"
+       << "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+       << "element face " << triangles.size() << "\n"
+       << "property list uchar uint vertex_indices\nend_header\n";
+  std::vector<char> buffer;
+  buffer.reserve(vertices.size() * 19 + triangles.size() * 13);
+  auto put = [&buffer](const void* data, size_t n) {
+    const char* c = static_cast<const char*>(data);
+    buffer.insert(buffer.end(), c, c + n);
+  };
+  for (size_t i = 0; i < vertices.size(); ++i) {
+    put(vertices[i].data(), 3 * sizeof(float));
+    put(&errors[i], sizeof(float));
+    const cv::Vec3b bgr = colours.at<cv::Vec3b>(0, static_cast<int>(i));
+    uint8_t rgb[3] = {bgr[2], bgr[1], bgr[0]};
+    if (!std::isfinite(errors[i])) rgb[0] = rgb[1] = rgb[2] = 128;
+    put(rgb, 3);
+  }
+  for (const Triangle& t : triangles) {
+    const uint8_t three = 3;
+    put(&three, 1);
+    put(t.data(), 3 * sizeof(uint32_t));
+  }
+  file.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+  if (!file) throw InputError(fmt::format("{}: write failed", path));
+}
+
+}  // namespace ssme
