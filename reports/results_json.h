@@ -1,0 +1,37 @@
+#pragma once
+
+// Results files (SPEC 5, "ssme-results/1"), one per method entry:
+//   {"schema": "ssme-results/1", "benchmark": name,
+//    "method": {"name", "category", "adapter", "folder", "id", "temporal_sigma"},
+//    "config": {"windows" (N_H), "stride", "min_coverage", "cd_alignment", "cd_every", "strict",
+//               "heatmap_frames", "tool", "tool_version"},
+//    "regions": [names],
+//    "summary": {<region>: {"ssme", ["ssme_reason"], "ssme_h", "windows_used", "sequences_per_h",
+//                           "coverage", "sequences_used", "cd": {"mean", "median", "std",
+//                           "sequences"} | null, ["cd_reason"]}},
+//    "sequences": [{"id", "frames" (count), "missing_frames" (names), "unmatched_files",
+//                   "regions": {<region>: {"ssme", ..., "frames_per_h", "coverage",
+//                                          "cd": {"mean", "median", "std", "count"} | null}},
+//                   "cd_frames": [{"frame", "scale", "rotation", "translation", "iterations",
+//                                  "converged", "final_msd"}],
+//                   "error_maps": [{"frame", "frame_index", "vmax", "file"}]}]}
+// A null always has a "<field>_reason" string beside it; numbers are finite (see
+// benchmark/result_json.h for the number formatting).
+
+#include <string>
+
+#include "benchmark/result_json.h"
+#include "benchmark/results.h"
+
+namespace ssme {
+
+inline constexpr const char* kResultsSchema = "ssme-results/1";
+
+ordered_json ResultsJson(const EntryResult& result);
+// Throws InputError naming `source` and the JSON path.
+EntryResult ParseResultsJson(const ordered_json& json, const std::string& source);
+// Reads a results file and the error-map PNGs it references (paths relative to the output folder,
+// the parent of the file's results/ folder; a PNG that cannot be read is left empty).
+EntryResult ReadResultsFile(const std::string& path);
+
+}  // namespace ssme

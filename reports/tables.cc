@@ -1,0 +1,203 @@
+#include "reports/tables.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <map>
+
+namespace ssme {
+
+std::vector<std::string> TableRegionOrder(const std::vector<std::string>& regions) {
+  std::vector<std::string> order;
+  for (const char* name : {"face", "mouth", "nose", "eyes", "ears"}) {
+    if (std::find(regions.begin(), regions.end(), name) != regions.end()) order.push_back(name);
+  }
+  for (const std::string& name : regions) {
+    if (std::find(order.begin(), order.end(), name) == order.end()) order.push_back(name);
+  }
+  return order;
+}
+
+std::string CategoryTitle(const std::string& category) {
+  if (category == "single-image") return "No temporal information sharing (single image)";
+  if (category == "sequence") return "With temporal information sharing (sequence)";
+  return category;
+}
+
+TableLayout BuildTableLayout(const Leaderboard& board) {
+  TableLayout layout;
+  const std::vector<std::string> regions = TableRegionOrder(board.regions);
+  for (const std::string& category : board.categories) {
+    for (bool is_cd : {true, false}) {
+      for (const std::string& region : regions) layout.columns.push_back({category, is_cd, region});
+    }
+  }
+  // Rows keyed by (method name, folder), in order of first appearance.
+  std::vector<std::pair<std::string, std::string>> keys;
+  std::map<std::pair<std::string, std::string>, std::map<std::string, const EntryResult*>> cells;
+  for (const LeaderboardRow& row : board.rows) {
+    const MethodInfo& method = row.entry->method;
+    const auto key = std::make_pair(method.name, method.folder);
+    if (!cells.count(key)) keys.push_back(key);
+    cells[key].emplace(method.category, row.entry);
+  }
+  std::vector<std::vector<std::optional<double>>> values;
+  for (const auto& key : keys) {
+    TableLayout::Row row;
+    row.method = key.first;
+    std::vector<std::optional<double>> row_values;
+    for (const TableLayout::Column& column : layout.columns) {
+      std::optional<double> value;
+      auto it = cells[key].find(column.category);
+      if (it != cells[key].end()) {
+        if (const RegionResult* region = FindRegion(*it->second, column.region)) {
+          if (column.is_cd) {
+            if (region->cd) value = region->cd->mean;
+          } else {
+            value = region->ssme;
+          }
+        }
+      }
+      row.cells.push_back(value ? fmt::format("{:.2f}", *value) : "-");
+      row_values.push_back(value);
+    }
+    layout.rows.push_back(std::move(row));
+    values.push_back(std::move(row_values));
+  }
+  for (size_t c = 0; c < layout.columns.size(); ++c) {
+    std::optional<double> best;
+    for (const TableLayout::Row& row : layout.rows) {
+      if (row.cells[c] != "-") {
+        const double shown = std::strtod(row.cells[c].c_str(), nullptr);
+        if (!best || shown < *best) best = shown;
+      }
+    }
+    for (TableLayout::Row& row : layout.rows) {
+      row.best.push_back(best && row.cells[c] != "-" &&
+                         std::strtod(row.cells[c].c_str(), nullptr) == *best);
+    }
+  }
+  return layout;
+}
+
+std::string MarkdownEscape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '\n' || c == '\r') {
+      out += ' ';
+    } else if (std::string("|\\`*_[]<>").find(c) != std::string::npos) {
+      out += '\\';
+      out += c;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string LatexEscape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&':
+        out += "\\&";
+        break;
+      case '%':
+        out += "\\%";
+        break;
+      case '$':
+        out += "\\$";
+        break;
+      case '#':
+        out += "\\#";
+        break;
+      case '_':
+        out += "\\_";
+        break;
+      case '{':
+        out += "\\{";
+        break;
+      case '}':
+        out += "\\}";
+        break;
+      case '~':
+        out += "\\textasciitilde{}";
+        break;
+      case '^':
+        out += "\\textasciicircum{}";
+        break;
+      case '\\':
+        out += "\\textbackslash{}";
+        break;
+      case '<':
+        out += "\\textless{}";
+        break;
+      case '>':
+        out += "\\textgreater{}";
+        break;
+      default:
+        if (static_cast<unsigned char>(c) >= 0x20) out += c;
+    }
+  }
+  return out;
+}
+
+std::string MarkdownTable(const Leaderboard& board) {
+  const TableLayout layout = BuildTableLayout(board);
+  std::string out = fmt::format(
+      "Benchmark: {}. CD in mm, SSME (mean over h = 1..N_H) in pixels; "
+      "lower is better, best in bold, \"-\" = not available.\n\n",
+      MarkdownEscape(board.benchmark));
+  std::string header = "| Method |", rule = "|---|";
+  for (const TableLayout::Column& column : layout.columns) {
+    header += fmt::format(" {} {} {} |", column.category, column.is_cd ? "CD (mm)" : "SSME (px)",
+                          column.region);
+    rule += "---:|";
+  }
+  out += header + "\n" + rule + "\n";
+  for (const TableLayout::Row& row : layout.rows) {
+    out += "| " + MarkdownEscape(row.method) + " |";
+    for (size_t c = 0; c < row.cells.size(); ++c) {
+      out +=
+          row.best[c] ? fmt::format(" **{}** |", row.cells[c]) : fmt::format(" {} |", row.cells[c]);
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+std::string LatexTable(const Leaderboard& board) {
+  const TableLayout layout = BuildTableLayout(board);
+  const size_t per_block = TableRegionOrder(board.regions).size();
+  std::string spec = "l";
+  for (size_t b = 0; b < board.categories.size() * 2; ++b)
+    spec += "|" + std::string(per_block, 'c');
+  std::string out;
+  out += "% Generated by ssme_eval: " + LatexEscape(board.benchmark) + "\n";
+  out += "\\begin{tabular}{" + spec + "}\n\\hline\n";
+  std::string blocks = " ", metrics = " ", regions = "Method";
+  for (size_t b = 0; b < board.categories.size(); ++b) {
+    const bool last = b + 1 == board.categories.size();
+    blocks += fmt::format(" & \\multicolumn{{{}}}{{c{}}}{{{}}}", 2 * per_block, last ? "" : "|",
+                          LatexEscape(CategoryTitle(board.categories[b])));
+    metrics += fmt::format(" & \\multicolumn{{{}}}{{c|}}{{CD (mm) $\\downarrow$}}", per_block);
+    metrics += fmt::format(" & \\multicolumn{{{}}}{{c{}}}{{SSME (px) $\\downarrow$}}", per_block,
+                           last ? "" : "|");
+  }
+  for (const TableLayout::Column& column : layout.columns) {
+    regions += " & " + LatexEscape(column.region);
+  }
+  out += blocks + " \\\\\n" + metrics + " \\\\\n" + regions + " \\\\\n\\hline\n";
+  for (const TableLayout::Row& row : layout.rows) {
+    out += LatexEscape(row.method);
+    for (size_t c = 0; c < row.cells.size(); ++c) {
+      out += row.best[c] ? " & \\textbf{" + row.cells[c] + "}" : " & " + row.cells[c];
+    }
+    out += " \\\\\n";
+  }
+  out += "\\hline\n\\end{tabular}\n";
+  return out;
+}
+
+}  // namespace ssme

@@ -1,0 +1,50 @@
+#pragma once
+
+// Paper-style tables (the FlowFace paper's Table 2): one row per method (name and folder, so a
+// single-image method and its "_smoothed" entry share a row), one block of columns per category
+// (single-image first, then sequence), each block with CD (mm) and SSME (px) for the regions in
+// the paper's order face, mouth, nose, eyes, ears (then any other region of the topology).
+// Values have two decimals; null is "-"; the best (lowest) value of each column, compared at the
+// displayed precision, is bold. Rows follow the leaderboard order (first appearance).
+
+#include <string>
+#include <vector>
+
+#include "reports/leaderboard.h"
+
+namespace ssme {
+
+// Regions in table order: face, mouth, nose, eyes, ears (those present), then the rest in the
+// topology's order.
+std::vector<std::string> TableRegionOrder(const std::vector<std::string>& regions);
+
+// One cell per (block, metric, region) of the table, shared by both renderers.
+struct TableLayout {
+  struct Column {
+    std::string category;
+    bool is_cd = false;  // CD (mm) or SSME (px)
+    std::string region;
+  };
+  struct Row {
+    std::string method;
+    std::vector<std::string> cells;  // "-" or the value with two decimals
+    std::vector<bool> best;
+  };
+  std::vector<Column> columns;
+  std::vector<Row> rows;
+};
+
+TableLayout BuildTableLayout(const Leaderboard& leaderboard);
+
+std::string MarkdownTable(const Leaderboard& leaderboard);
+std::string LatexTable(const Leaderboard& leaderboard);
+
+// The caption of a category block ("No temporal information sharing (single image)", ...).
+std::string CategoryTitle(const std::string& category);
+
+// LaTeX text escaping of & % $ # _ { } ~ ^ \ (and control characters dropped).
+std::string LatexEscape(const std::string& text);
+// Markdown table-cell escaping: | \ ` * _ [ ] < > and line breaks.
+std::string MarkdownEscape(const std::string& text);
+
+}  // namespace ssme

@@ -1,0 +1,68 @@
+#include "reports/html_report.h"
+
+#include <catch2/catch.hpp>
+
+#include "sample_results.h"
+
+using namespace ssme;
+using test::SampleEntry;
+
+namespace {
+size_t Count(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t pos = text.find(what); pos != std::string::npos; pos = text.find(what, pos + 1)) ++n;
+  return n;
+}
+}  // namespace
+
+TEST_CASE("HTML escaping") {
+  CHECK(HtmlEscape("<script>alert(1)</script>") == "&lt;script&gt;alert(1)&lt;/script&gt;");
+  CHECK(HtmlEscape("a&b\"c'd") == "a&amp;b&quot;c&#39;d");
+}
+
+TEST_CASE("The report escapes every input string and contains table rows and curves") {
+  std::vector<EntryResult> results = {
+      SampleEntry("<script>alert(1)</script>", "evil", "single-image", 3.0, 1.0),
+      SampleEntry("Good", "good", "single-image", 2.0, 1.1, false),
+      SampleEntry("Seq\"'&", "seq", "sequence", 1.0, 1.2)};
+  results[0].sequences[0].id = "<img src=x onerror=alert(2)>";
+  results[0].sequences[0].missing_frames = {"<b>frame</b>"};
+  results[1].summary[4].ssme_reason = "reason <i>html</i>";
+  ErrorMapImage map;
+  map.frame = "000000";
+  map.png = "PNGDATA";
+  map.vmax = 3;
+  results[1].sequences[0].error_maps = {map};
+  const Leaderboard board = BuildLeaderboard(results);
+  const std::string html = HtmlReport(board);
+
+  CHECK(html.find("<script>alert(1)</script>") == std::string::npos);
+  CHECK(html.find("&lt;script&gt;alert(1)&lt;/script&gt;") != std::string::npos);
+  CHECK(html.find("<img src=x") == std::string::npos);
+  CHECK(html.find("<b>frame</b>") == std::string::npos);
+  CHECK(html.find("<i>html</i>") == std::string::npos);
+  CHECK(html.find("Seq&quot;&#39;&amp;") != std::string::npos);
+  // Only our own script element.
+  CHECK(Count(html, "<script") == 1);
+  // No network: no external URL anywhere, only data: images.
+  CHECK(html.find("http://") == html.find("http://www.w3.org/2000/svg"));
+  CHECK(html.find("https://") == std::string::npos);
+  CHECK(html.find("src=\"data:image/png;base64,UE5HREFUQQ==\"") != std::string::npos);
+
+  // Leaderboard rows: one per entry; curve panels: 5 regions x 2 categories.
+  const size_t table = html.find("<table id=\"leaderboard\"");
+  const size_t table_end = html.find("</table>", table);
+  CHECK(Count(html.substr(table, table_end - table), "<tr>") == 1 + 3);
+  CHECK(Count(html, "<svg class=\"curve\"") == 10);
+  CHECK(Count(html, "class=\"series\"") == 2 * 5 - 1 + 5);  // Good has no ears curve
+  CHECK(Count(html, "<svg class=\"bars\"") == 2);
+  CHECK(html.find("title=\"reason &lt;i&gt;html&lt;/i&gt;\">-</td>") != std::string::npos);
+  CHECK(html.find("NaN") == std::string::npos);
+}
+
+TEST_CASE("Nice ticks") {
+  CHECK(NiceTicks(30, 6) == std::vector<double>{0, 5, 10, 15, 20, 25, 30});
+  CHECK(NiceTicks(7.3, 5) == std::vector<double>{0, 2, 4, 6, 8});
+  CHECK(NiceTicks(0, 5) == std::vector<double>{0, 1});
+  CHECK(NiceTicks(0.9, 4).back() >= 0.9);
+}

@@ -1,0 +1,120 @@
+#include "reports/tables.h"
+
+#include <catch2/catch.hpp>
+#include <sstream>
+
+#include "sample_results.h"
+
+using namespace ssme;
+using test::SampleEntry;
+
+namespace {
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+std::vector<std::string> Cells(const std::string& row) {
+  std::vector<std::string> cells;
+  std::string cell;
+  bool escaped = false;
+  for (char c : row) {
+    if (c == '|' && !escaped) {
+      cells.push_back(cell);
+      cell.clear();
+    } else {
+      cell += c;
+    }
+    escaped = c == '\\' && !escaped;
+  }
+  std::vector<std::string> trimmed;
+  for (size_t i = 1; i < cells.size(); ++i) {
+    std::string s = cells[i];
+    s.erase(0, s.find_first_not_of(' '));
+    s.erase(s.find_last_not_of(' ') + 1);
+    trimmed.push_back(s);
+  }
+  return trimmed;
+}
+
+std::vector<EntryResult> PaperLike() {
+  // DECA-like (single image + smoothed), MPT-like (sequence only, no ears), Ours.
+  return {SampleEntry("DECA", "deca", "single-image", 5.66, 1.37),
+          SampleEntry("DECA", "deca_smoothed", "sequence", 5.26, 1.37),
+          SampleEntry("MPT", "mpt", "sequence", 5.74, 1.30, false),
+          SampleEntry("Ours", "ours", "single-image", 2.58, 1.20)};
+}
+
+}  // namespace
+
+TEST_CASE("Region order follows the paper's Table 2") {
+  CHECK(TableRegionOrder({"face", "eyes", "nose", "mouth", "ears", "forehead"}) ==
+        std::vector<std::string>{"face", "mouth", "nose", "eyes", "ears", "forehead"});
+  CHECK(TableRegionOrder({"eyes", "face"}) == std::vector<std::string>{"face", "eyes"});
+}
+
+TEST_CASE("Markdown table: Table 2 blocks, one row per method, '-' for null, best in bold") {
+  const std::vector<EntryResult> results = PaperLike();
+  const Leaderboard board = BuildLeaderboard(results);
+  const std::vector<std::string> lines = Lines(MarkdownTable(board));
+  REQUIRE(lines.size() == 2 + 2 + 3);  // caption, blank, header, rule, 3 methods
+  const std::vector<std::string> header = Cells(lines[2]);
+  REQUIRE(header.size() == 1 + 2 * 2 * 5);
+  CHECK(header[1] == "single-image CD (mm) face");
+  CHECK(header[2] == "single-image CD (mm) mouth");
+  CHECK(header[5] == "single-image CD (mm) ears");
+  CHECK(header[6] == "single-image SSME (px) face");
+  CHECK(header[11] == "sequence CD (mm) face");
+  CHECK(header[16] == "sequence SSME (px) face");
+  // Rows in leaderboard order: Ours (rank 1 single-image), DECA, then MPT (sequence only).
+  const std::vector<std::string> ours = Cells(lines[4]);
+  const std::vector<std::string> deca = Cells(lines[5]);
+  const std::vector<std::string> mpt = Cells(lines[6]);
+  CHECK(ours[0] == "Ours");
+  CHECK(deca[0] == "DECA");
+  CHECK(mpt[0] == "MPT");
+  CHECK(ours[1] == "**1.20**");
+  CHECK(ours[6] == "**2.58**");
+  CHECK(deca[6] == "5.66");
+  CHECK(deca[16] == "**5.26**");  // smoothed entry fills DECA's sequence block
+  CHECK(deca[11] == "1.37");
+  CHECK(mpt[11] == "**1.30**");
+  for (int c = 1; c <= 10; ++c) CHECK(mpt[c] == "-");  // no single-image entry
+  CHECK(mpt[15] == "-");                               // ears CD null
+  CHECK(mpt[20] == "-");                               // ears SSME null
+  for (int c = 11; c <= 20; ++c) CHECK(ours[c] == "-");
+}
+
+TEST_CASE("Bold marks every value tied at the displayed precision") {
+  std::vector<EntryResult> results = {SampleEntry("A", "a", "sequence", 1.001, 1.0),
+                                      SampleEntry("B", "b", "sequence", 1.004, 2.0)};
+  const std::vector<std::string> lines = Lines(MarkdownTable(BuildLeaderboard(results)));
+  CHECK(Cells(lines[4])[6] == "**1.00**");
+  CHECK(Cells(lines[5])[6] == "**1.00**");
+  CHECK(Cells(lines[5])[1] == "2.00");
+}
+
+TEST_CASE("LaTeX table: multicolumn block headers, escaped names, bold best") {
+  std::vector<EntryResult> results = PaperLike();
+  results[3].method.name = "Ours_v2 & 100% {new}";
+  const std::string tex = LatexTable(BuildLeaderboard(results));
+  CHECK(tex.find("\\begin{tabular}{l|ccccc|ccccc|ccccc|ccccc}") != std::string::npos);
+  CHECK(tex.find("\\multicolumn{10}{c|}{No temporal information sharing (single image)}") !=
+        std::string::npos);
+  CHECK(tex.find("\\multicolumn{10}{c}{With temporal information sharing (sequence)}") !=
+        std::string::npos);
+  CHECK(tex.find("\\multicolumn{5}{c|}{CD (mm) $\\downarrow$}") != std::string::npos);
+  CHECK(tex.find("Method & face & mouth & nose & eyes & ears & face") != std::string::npos);
+  CHECK(tex.find("Ours\\_v2 \\& 100\\% \\{new\\} & \\textbf{1.20}") != std::string::npos);
+  CHECK(tex.find("MPT & - & - & - & - & - & - & - & - & - & - & \\textbf{1.30}") !=
+        std::string::npos);
+  CHECK(tex.find("\\end{tabular}") != std::string::npos);
+}
+
+TEST_CASE("Escaping of table text") {
+  CHECK(MarkdownEscape("a|b_<c>\n") == "a\\|b\\_\\<c\\> ");
+  CHECK(LatexEscape("\\^~#$") == "\\textbackslash{}\\textasciicircum{}\\textasciitilde{}\\#\\$");
+}
