@@ -1,0 +1,102 @@
+#!/usr/bin/env python3
+"""DECA's landmark_embedding.npy -> keypoints7 of a FLAME topology descriptor (SPEC 3.1, 5).
+
+    python3 landmark_embedding_to_json.py landmark_embedding.npy --faces head_template.obj
+        -o flame.json [--into flame.json] [--num-vertices 5023] [--name flame]
+
+landmark_embedding.npy (DECA's data/) is a pickled dict saved with numpy; numpy is required to read
+it (the script stops with a clear message without it). Its "full_lmk_faces_idx" (1 x 68) indexes
+FLAME's triangle list and "full_lmk_bary_coords" (1 x 68 x 3) gives the barycentric weights of the
+68 iBUG landmarks. The triangle list is read from an OBJ with FLAME's face order (DECA's
+data/head_template.obj; FLAME's generic_model.pkl needs chumpy, so it is not read here) or from the
+"triangles" key of a descriptor (--faces x.json).
+
+NoW's seven keypoints in SPEC 3.1 order are the 0-based iBUG indices
+    36 right-eye outer corner (the subject's right eye, on the image left for a frontal view),
+    39 right-eye inner, 42 left-eye inner, 45 left-eye outer, 33 subnasale (nose bottom),
+    48 right mouth corner, 54 left mouth corner.
+"""
+import argparse
+import json
+import sys
+
+NOW_IBUG = [36, 39, 42, 45, 33, 48, 54]
+
+
+def read_faces(path):
+    if path.endswith(".json"):
+        with open(path) as f:
+            triangles = json.load(f).get("triangles")
+        if not triangles:
+            sys.exit(f"error: {path}: no \"triangles\" key")
+        return [tuple(t) for t in triangles]
+    faces = []
+    with open(path) as f:
+        for line_number, line in enumerate(f, 1):
+            if not line.startswith("f "):
+                continue
+            ids = [int(tok.split("/")[0]) - 1 for tok in line.split()[1:]]
+            if len(ids) != 3:
+                sys.exit(f"error: {path}:{line_number}: expected a triangle, found {len(ids)} "
+                         "corners (FLAME's face list is all triangles)")
+            faces.append(tuple(ids))
+    return faces
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("embedding", help="landmark_embedding.npy")
+    parser.add_argument("--faces", required=True, help="OBJ with FLAME's faces, or a descriptor")
+    parser.add_argument("-o", "--output", required=True)
+    parser.add_argument("--into", help="existing descriptor to add keypoints7 to")
+    parser.add_argument("--num-vertices", type=int, default=5023)
+    parser.add_argument("--name", default="flame")
+    args = parser.parse_args()
+    try:
+        import numpy
+    except ImportError:
+        sys.exit("error: numpy is required to read landmark_embedding.npy (a pickled dict of numpy "
+                 "arrays); install python3-numpy")
+    try:
+        embedding = numpy.load(args.embedding, allow_pickle=True, encoding="latin1")[()]
+    except Exception as e:
+        sys.exit(f"error: {args.embedding}: cannot read: {e}")
+    for key in ("full_lmk_faces_idx", "full_lmk_bary_coords"):
+        if key not in embedding:
+            sys.exit(f"error: {args.embedding}: missing {key!r} (keys: {sorted(embedding)})")
+    faces_idx = numpy.asarray(embedding["full_lmk_faces_idx"]).reshape(-1).astype(int)
+    bary = numpy.asarray(embedding["full_lmk_bary_coords"], dtype=float).reshape(-1, 3)
+    if faces_idx.size != 68 or bary.shape[0] != 68:
+        sys.exit(f"error: {args.embedding}: expected 68 landmarks, found {faces_idx.size}")
+    faces = read_faces(args.faces)
+    keypoints = []
+    for k, ibug in enumerate(NOW_IBUG):
+        face = int(faces_idx[ibug])
+        if face < 0 or face >= len(faces):
+            sys.exit(f"error: landmark {ibug}: triangle {face} outside the {len(faces)} faces of "
+                     f"{args.faces}")
+        triangle = [int(v) for v in faces[face]]
+        if max(triangle) >= args.num_vertices:
+            sys.exit(f"error: {args.faces}: vertex {max(triangle)} >= {args.num_vertices}")
+        w = [float(x) for x in bary[ibug]]
+        if abs(sum(w) - 1) > 1e-6:
+            # DECA's weights sum to 1 up to float32 rounding; renormalise that, reject more.
+            if abs(sum(w) - 1) > 1e-3:
+                sys.exit(f"error: landmark {ibug}: barycentric weights sum to {sum(w)}")
+            w = [x / sum(w) for x in w]
+        keypoints.append({"triangle": triangle, "bary": w})
+    if args.into:
+        with open(args.into) as f:
+            descriptor = json.load(f)
+        if descriptor.get("num_vertices") != args.num_vertices:
+            sys.exit(f"error: {args.into}: num_vertices differs from {args.num_vertices}")
+    else:
+        descriptor = {"name": args.name, "num_vertices": args.num_vertices, "regions": {}}
+    descriptor["keypoints7"] = keypoints
+    with open(args.output, "w") as f:
+        json.dump(descriptor, f)
+    print(f"keypoints7 (iBUG {NOW_IBUG}) written to {args.output}")
+
+
+if __name__ == "__main__":
+    main()
