@@ -3,3 +3,7 @@ ssme_add_module(ssme_metrics
   PUBLIC_DEPS ssme_core
   PRIVATE_DEPS embree TBB::tbb nanoflann::nanoflann OpenMP::OpenMP_CXX
                opencv::core opencv::imgproc opencv::imgcodecs opencv::video)
+# The SSME hot loop (sqrt of sums of squares, selects of masked lanes) only vectorizes without
+# errno handling and trap-preserving control flow. Neither option changes any computed value
+# (no reassociation, no reciprocal approximations).
+set_source_files_properties(ssme.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

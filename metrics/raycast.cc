@@ -176,7 +176,8 @@ const std::vector<Eigen::Vector2f>& RayTable::Get(const PinholeCamera& camera,
 }
 
 CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGrid& grid,
-                   RayTable* ray_table, int num_threads, std::vector<RayHit>* hits) {
+                   RayTable* ray_table, int num_threads, std::vector<RayHit>* hits,
+                   const CastMask& only_where) {
   CastStats stats;
   if (hits->size() != grid.Size()) throw std::invalid_argument("CastRays: hits has wrong size");
   if (scene.empty()) return stats;
@@ -211,6 +212,17 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
     stats.rect = RectFromPixelBox(grid, scene.min().x() - 1, scene.max().x() + 1,
                                   scene.min().y() - 1, scene.max().y() + 1);
   }
+  const RayHit* need = nullptr;
+  if (only_where.hits != nullptr) {
+    if (only_where.hits->size() != grid.Size()) {
+      throw std::invalid_argument("CastRays: mask has wrong size");
+    }
+    need = only_where.hits->data();
+    stats.rect.a0 = std::max(stats.rect.a0, only_where.rect.a0);
+    stats.rect.a1 = std::min(stats.rect.a1, only_where.rect.a1);
+    stats.rect.b0 = std::max(stats.rect.b0, only_where.rect.b0);
+    stats.rect.b1 = std::min(stats.rect.b1, only_where.rect.b1);
+  }
   const SampleRect rect = stats.rect;
   if (rect.Empty()) return stats;
 
@@ -240,6 +252,10 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
       for (int b = tb; b < eb; ++b) {
         for (int a = ta; a < ea; ++a) {
           const size_t index = grid.Index(a, b);
+          if (need != nullptr && need[index].prim == kNoHit) {
+            out[index] = RayHit{};
+            continue;
+          }
           float ox = 0, oy = 0, oz = 0, dx, dy, dz = 1;
           if (pinhole == nullptr) {
             ox = static_cast<float>(grid.U(a));

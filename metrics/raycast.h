@@ -110,7 +110,14 @@ struct CastStats {
 // so float rounding in Embree cannot lose a hit. 8x8 tiles of coherent ray streams
 // (rtcIntersect1M), OpenMP over tiles, FTZ/DAZ on. `hits` must have grid.Size() entries; entries
 // inside the returned rect are overwritten, others are left untouched.
+// With `only_where` (hits of another mesh and their rect, e.g. the GT's), rays are cast only for
+// samples that mesh hit; the others are written as misses and the rect is clipped to its rect.
+struct CastMask {
+  const std::vector<RayHit>* hits = nullptr;
+  SampleRect rect;
+};
 CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGrid& grid,
-                   RayTable* ray_table, int num_threads, std::vector<RayHit>* hits);
+                   RayTable* ray_table, int num_threads, std::vector<RayHit>* hits,
+                   const CastMask& only_where = {});
 
 }  // namespace ssme

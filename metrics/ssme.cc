@@ -136,7 +136,7 @@ class MeshRing {
   const double* fy() const { return fy_.data(); }
   const double* cx() const { return cx_.data(); }
   const double* cy() const { return cy_.data(); }
-  const double* dist(int slot) const { return &dist_[slot * 8]; }
+  const double* dist(int coefficient) const { return &dist_[coefficient * 2 * slots_]; }
   const ProjKind* kinds() const { return kind_.data(); }
 
  private:
@@ -176,7 +176,7 @@ class MeshRing {
       fy_[s] = fy;
       cx_[s] = cx;
       cy_[s] = cy;
-      std::copy(dist.begin(), dist.end(), dist_.begin() + s * 8);
+      for (int c = 0; c < 8; ++c) dist_[c * 2 * slots_ + s] = dist[c];
     }
   }
 
@@ -188,42 +188,91 @@ class MeshRing {
   std::vector<double> positions_;  // [vertex][coordinate][2 * slots]
   std::vector<uint8_t> present_;
   std::vector<ProjKind> kind_;
-  std::vector<double> fx_, fy_, cx_, cy_, dist_;
+  std::vector<double> fx_, fy_, cx_, cy_;
+  std::vector<double> dist_;  // [coefficient][2 * slots]
   std::vector<Camera> cameras_;
   std::vector<std::vector<Eigen::Vector3f>> view_float_;
 };
 
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+// The per-pixel kernel is compiled for AVX2 (4 doubles) and baseline SSE2, chosen at run time:
+// the binary stays portable (no -march=native). No FMA: the arithmetic, and so every result, is
+// the same on both paths.
+#define SSME_KERNEL_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define SSME_KERNEL_CLONES
+#endif
+#define SSME_ALWAYS_INLINE inline __attribute__((always_inline))
+
 // Carries a hit (triangle, Embree (u, v)) over frames base..base+n of `ring` and projects it:
-// x_h = proj_{C_{t+h}}(sum_k b_k V_{t+h}[tri_k]) for h = 0..n; ok[h] = it has a projection.
-void CarryAndProject(const MeshRing& ring, const Triangle& tri, const RayHit& hit, int base, int n,
-                     ProjKind kind, double* xs, double* ys, double* zs, double* us, double* vs,
-                     uint8_t* ok) {
+// x_h = proj_{C_{t+h}}(sum_k b_k V_{t+h}[tri_k]) for h = 0..n; ok[h] = 1 if it has a projection,
+// else 0 (then x_h is meaningless). The pinhole division is x * (1/z) (one reciprocal for u, v).
+SSME_ALWAYS_INLINE void CarryAndProject(const MeshRing& ring, const Triangle& tri,
+                                        const RayHit& hit, int base, int n, ProjKind kind,
+                                        double* __restrict xs, double* __restrict ys,
+                                        double* __restrict zs, double* __restrict us,
+                                        double* __restrict vs, double* __restrict ok) {
   const double b1 = hit.u, b2 = hit.v;
   const double b0 = 1.0 - b1 - b2;
   const int stride = ring.stride();
   const double* p0 = ring.positions(tri[0]) + base;
   const double* p1 = ring.positions(tri[1]) + base;
   const double* p2 = ring.positions(tri[2]) + base;
-  for (int c = 0; c < 3; ++c) {
-    double* out = c == 0 ? xs : (c == 1 ? ys : zs);
-    const double* q0 = p0 + c * stride;
-    const double* q1 = p1 + c * stride;
-    const double* q2 = p2 + c * stride;
-#pragma omp simd
-    for (int h = 0; h <= n; ++h) out[h] = b0 * q0[h] + b1 * q1[h] + b2 * q2[h];
+  {
+    const double* __restrict q0 = p0;
+    const double* __restrict q1 = p1;
+    const double* __restrict q2 = p2;
+    for (int h = 0; h <= n; ++h) xs[h] = b0 * q0[h] + b1 * q1[h] + b2 * q2[h];
   }
+  {
+    const double* __restrict q0 = p0 + stride;
+    const double* __restrict q1 = p1 + stride;
+    const double* __restrict q2 = p2 + stride;
+    for (int h = 0; h <= n; ++h) ys[h] = b0 * q0[h] + b1 * q1[h] + b2 * q2[h];
+  }
+  {
+    const double* __restrict q0 = p0 + 2 * stride;
+    const double* __restrict q1 = p1 + 2 * stride;
+    const double* __restrict q2 = p2 + 2 * stride;
+    for (int h = 0; h <= n; ++h) zs[h] = b0 * q0[h] + b1 * q1[h] + b2 * q2[h];
+  }
+  const double* __restrict fx = ring.fx() + base;
+  const double* __restrict fy = ring.fy() + base;
+  const double* __restrict cx = ring.cx() + base;
+  const double* __restrict cy = ring.cy() + base;
   switch (kind) {
-    case ProjKind::kPinhole: {
-      const double* fx = ring.fx() + base;
-      const double* fy = ring.fy() + base;
-      const double* cx = ring.cx() + base;
-      const double* cy = ring.cy() + base;
-#pragma omp simd
+    case ProjKind::kPinhole:
       for (int h = 0; h <= n; ++h) {
-        ok[h] = zs[h] > 0;
-        const double z = zs[h] > 0 ? zs[h] : 1.0;
-        us[h] = fx[h] * (xs[h] / z) + cx[h];
-        vs[h] = fy[h] * (ys[h] / z) + cy[h];
+        // Behind the camera: u, v are garbage (maybe inf) but ok = 0 masks them.
+        const bool front = zs[h] > 0;
+        const double inv = 1.0 / zs[h];
+        us[h] = fx[h] * (xs[h] * inv) + cx[h];
+        vs[h] = fy[h] * (ys[h] * inv) + cy[h];
+        ok[h] = front ? 1.0 : 0.0;
+      }
+      break;
+    case ProjKind::kPinholeDistorted: {
+      const double* __restrict k1 = ring.dist(0) + base;
+      const double* __restrict k2 = ring.dist(1) + base;
+      const double* __restrict p1c = ring.dist(2) + base;
+      const double* __restrict p2c = ring.dist(3) + base;
+      const double* __restrict k3 = ring.dist(4) + base;
+      const double* __restrict k4 = ring.dist(5) + base;
+      const double* __restrict k5 = ring.dist(6) + base;
+      const double* __restrict k6 = ring.dist(7) + base;
+      for (int h = 0; h <= n; ++h) {
+        const bool front = zs[h] > 0;
+        const double inv = 1.0 / zs[h];
+        const double x = xs[h] * inv, y = ys[h] * inv;
+        // Distortion::Apply (core/camera.cc), written out so that it vectorizes.
+        const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+        const double radial =
+            (1 + k1[h] * r2 + k2[h] * r4 + k3[h] * r6) / (1 + k4[h] * r2 + k5[h] * r4 + k6[h] * r6);
+        const double xd = x * radial + 2 * p1c[h] * x * y + p2c[h] * (r2 + 2 * x * x);
+        const double yd = y * radial + p1c[h] * (r2 + 2 * y * y) + 2 * p2c[h] * x * y;
+        us[h] = fx[h] * xd + cx[h];
+        vs[h] = fy[h] * yd + cy[h];
+        ok[h] = front ? 1.0 : 0.0;
       }
       break;
     }
@@ -234,7 +283,7 @@ void CarryAndProject(const MeshRing& ring, const Triangle& tri, const RayHit& hi
         vs[h] = ys[h];
       }
       break;
-    default:
+    default:  // frames of the window with different camera kinds
       for (int h = 0; h <= n; ++h) {
         const int s = base + h;
         const ProjKind k = ring.kinds()[s];
@@ -249,8 +298,14 @@ void CarryAndProject(const MeshRing& ring, const Triangle& tri, const RayHit& hi
           ok[h] = 0;
           us[h] = vs[h] = 0;
         } else {
-          double x = xs[h] / zs[h], y = ys[h] / zs[h];
-          if (k == ProjKind::kPinholeDistorted) Distort(ring.dist(s), x, y, &x, &y);
+          const double inv = 1.0 / zs[h];
+          double x = xs[h] * inv, y = ys[h] * inv;
+          if (k == ProjKind::kPinholeDistorted) {
+            const double c[8] = {ring.dist(0)[s], ring.dist(1)[s], ring.dist(2)[s],
+                                 ring.dist(3)[s], ring.dist(4)[s], ring.dist(5)[s],
+                                 ring.dist(6)[s], ring.dist(7)[s]};
+            Distort(c, x, y, &x, &y);
+          }
           ok[h] = 1;
           us[h] = ring.fx()[s] * x + ring.cx()[s];
           vs[h] = ring.fy()[s] * y + ring.cy()[s];
@@ -259,42 +314,177 @@ void CarryAndProject(const MeshRing& ring, const Triangle& tri, const RayHit& hi
   }
 }
 
+// err[h] = |f_{t:t+h} - f'_{t:t+h}|_2 and valid[h] = 1 where both carried points project at t
+// and t + h and the predicted frame t + h is present; err = 0, valid = 0 elsewhere (h = 1..hmax).
+SSME_ALWAYS_INLINE void CompareFlows(int hmax, const double* __restrict gu,
+                                     const double* __restrict gv, const double* __restrict gok,
+                                     const double* __restrict pu, const double* __restrict pv,
+                                     const double* __restrict pok, const double* __restrict present,
+                                     double* __restrict err, double* __restrict valid) {
+  const double gu0 = gu[0], gv0 = gv[0], pu0 = pu[0], pv0 = pv[0];
+  const double ok0 = gok[0] * pok[0];
+  for (int h = 1; h <= hmax; ++h) {
+    const double ex = (pu[h] - pu0) - (gu[h] - gu0);
+    const double ey = (pv[h] - pv0) - (gv[h] - gv0);
+    const double v = ok0 * gok[h] * pok[h] * present[h];
+    const double e = std::sqrt(ex * ex + ey * ey);  // vectorizes: see CMakeLists.txt
+    err[h] = v != 0 ? e : 0.0;
+    valid[h] = v;
+  }
+}
+
 // Per block of kBlockRows sample rows: sums of |f - f'| and counts per (region, h), and the
-// coverage counts per region.
+// coverage counts per region. Within the block, windows are first summed per distinct region
+// mask (a pixel adds its N_H values once, not once per region), then spread to the regions.
 struct BlockPartial {
   std::vector<double> sum;      // [region * N_H + h - 1]
   std::vector<uint64_t> count;  // same
   std::vector<uint64_t> gt, both;
   uint64_t pixel_windows = 0;
+  std::vector<uint32_t> masks;               // distinct masks seen in the block
+  std::vector<double> mask_sum, mask_count;  // [mask * N_H + h - 1]
   void Reset() {
     std::fill(sum.begin(), sum.end(), 0.0);
     std::fill(count.begin(), count.end(), 0);
     std::fill(gt.begin(), gt.end(), 0);
     std::fill(both.begin(), both.end(), 0);
     pixel_windows = 0;
+    masks.clear();
+    mask_sum.clear();
+    mask_count.clear();
   }
 };
 
 struct ThreadScratch {
-  std::vector<double> gx, gy, gz, gu, gv, px, py, pz, pu, pv, err;
-  std::vector<uint8_t> gok, pok;
-  std::vector<uint32_t> valid;
+  std::vector<double> gx, gy, gz, gu, gv, gok, px, py, pz, pu, pv, pok, err, valid;
   explicit ThreadScratch(int n)
       : gx(n),
         gy(n),
         gz(n),
         gu(n),
         gv(n),
+        gok(n),
         px(n),
         py(n),
         pz(n),
         pu(n),
         pv(n),
-        err(n),
-        gok(n),
         pok(n),
+        err(n),
         valid(n) {}
 };
+
+// Everything a block needs about frame t.
+struct FrameWork {
+  const SampleGrid* grid;
+  SampleRect gt_rect, pred_rect;
+  bool pred_present;
+  const RayHit* gt_hits;
+  const RayHit* pred_hits;
+  const Triangle* gt_tris;
+  const Triangle* pred_tris;
+  const MeshRing* gt_ring;
+  const MeshRing* pred_ring;
+  ProjKind gt_kind, pred_kind;
+  int base, hmax, nh;
+  uint32_t region_bits;
+  const uint32_t* vertex_regions;
+  const double* pred_present_h;  // [h], 1 if the predicted frame t + h is present
+  ErrorMap* map;
+  int flow_h;
+};
+
+SSME_KERNEL_CLONES
+void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScratch* s) {
+  part->Reset();
+  const SampleGrid& grid = *w.grid;
+  const int nh = w.nh, hmax = w.hmax;
+  const int b_begin = std::max(block * kBlockRows, w.gt_rect.b0);
+  const int b_end = std::min((block + 1) * kBlockRows, w.gt_rect.b1);
+  const double* err = s->err.data();
+  const double* valid = s->valid.data();
+  const double* gu = s->gu.data();
+  const double* gv = s->gv.data();
+  const double* pu = s->pu.data();
+  const double* pv = s->pv.data();
+  int last_mask = -1;
+  for (int b = b_begin; b < b_end; ++b) {
+    for (int a = w.gt_rect.a0; a < w.gt_rect.a1; ++a) {
+      const size_t index = grid.Index(a, b);
+      const RayHit& g = w.gt_hits[index];
+      if (g.prim == kNoHit) continue;
+      const Triangle& gtri = w.gt_tris[g.prim];
+      // Region: the vertex with the largest weight, ties to the first (SPEC 2.4).
+      const double w1 = g.u, w2 = g.v, w0 = 1.0 - w1 - w2;
+      int k = 0;
+      double wk = w0;
+      if (w1 > wk) k = 1, wk = w1;
+      if (w2 > wk) k = 2;
+      const uint32_t mask = w.vertex_regions[gtri[k]] & w.region_bits;
+      for (uint32_t m = mask; m != 0; m &= m - 1) ++part->gt[std::countr_zero(m)];
+      if (!w.pred_present || !w.pred_rect.Contains(a, b)) continue;
+      const RayHit& p = w.pred_hits[index];
+      if (p.prim == kNoHit) continue;
+      for (uint32_t m = mask; m != 0; m &= m - 1) ++part->both[std::countr_zero(m)];
+      if (hmax == 0 || (mask == 0 && w.map == nullptr)) continue;
+
+      CarryAndProject(*w.gt_ring, gtri, g, w.base, hmax, w.gt_kind, s->gx.data(), s->gy.data(),
+                      s->gz.data(), s->gu.data(), s->gv.data(), s->gok.data());
+      CarryAndProject(*w.pred_ring, w.pred_tris[p.prim], p, w.base, hmax, w.pred_kind, s->px.data(),
+                      s->py.data(), s->pz.data(), s->pu.data(), s->pv.data(), s->pok.data());
+      CompareFlows(hmax, gu, gv, s->gok.data(), pu, pv, s->pok.data(), w.pred_present_h,
+                   s->err.data(), s->valid.data());
+      const double gu0 = gu[0], gv0 = gv[0], pu0 = pu[0], pv0 = pv[0];
+      // The pixel's mask slot (masks repeat over neighbouring pixels).
+      if (last_mask < 0 || part->masks[last_mask] != mask) {
+        last_mask = -1;
+        for (size_t i = 0; i < part->masks.size(); ++i) {
+          if (part->masks[i] == mask) last_mask = static_cast<int>(i);
+        }
+        if (last_mask < 0) {
+          last_mask = static_cast<int>(part->masks.size());
+          part->masks.push_back(mask);
+          part->mask_sum.resize(part->mask_sum.size() + nh, 0.0);
+          part->mask_count.resize(part->mask_count.size() + nh, 0.0);
+        }
+      }
+      double* __restrict msum = &part->mask_sum[static_cast<size_t>(last_mask) * nh];
+      double* __restrict mcount = &part->mask_count[static_cast<size_t>(last_mask) * nh];
+      for (int h = 1; h <= hmax; ++h) {
+        msum[h - 1] += err[h];
+        mcount[h - 1] += valid[h];
+      }
+      if (w.map != nullptr) {
+        double total = 0, windows = 0;
+        for (int h = 1; h <= hmax; ++h) {
+          total += err[h];
+          windows += valid[h];
+        }
+        w.map->windows[index] = static_cast<int>(windows);
+        if (windows > 0) w.map->mean_epe[index] = static_cast<float>(total / windows);
+        const int fh = w.flow_h;
+        if (fh > 0 && valid[fh] != 0) {
+          w.map->gt_flow[2 * index] = static_cast<float>(gu[fh] - gu0);
+          w.map->gt_flow[2 * index + 1] = static_cast<float>(gv[fh] - gv0);
+          w.map->pred_flow[2 * index] = static_cast<float>(pu[fh] - pu0);
+          w.map->pred_flow[2 * index + 1] = static_cast<float>(pv[fh] - pv0);
+        }
+      }
+    }
+  }
+  for (size_t i = 0; i < part->masks.size(); ++i) {
+    const double* msum = &part->mask_sum[i * nh];
+    const double* mcount = &part->mask_count[i * nh];
+    for (int h = 0; h < nh; ++h) part->pixel_windows += static_cast<uint64_t>(mcount[h]);
+    for (uint32_t m = part->masks[i]; m != 0; m &= m - 1) {
+      const size_t r = std::countr_zero(m);
+      for (int h = 0; h < nh; ++h) {
+        part->sum[r * nh + h] += msum[h];
+        part->count[r * nh + h] += static_cast<uint64_t>(mcount[h]);
+      }
+    }
+  }
+}
 
 }  // namespace
 
@@ -393,8 +583,8 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
       ViewScene scene(pred_ring.view_float(t), pred_tris);
       result.timing.build += Seconds(clock);
       clock = std::chrono::steady_clock::now();
-      const CastStats stats =
-          CastRays(scene, pred_ring.camera(t), grid, &pred_table, threads, &pred_hits);
+      const CastStats stats = CastRays(scene, pred_ring.camera(t), grid, &pred_table, threads,
+                                       &pred_hits, CastMask{&gt_hits, gt_rect});
       result.timing.cast += Seconds(clock);
       pred_rect = stats.rect;
       result.rays_cast += stats.rays;
@@ -403,7 +593,6 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
 
     const ProjKind gt_kind = gt_ring.WindowKind(base, hmax);
     const ProjKind pred_kind = pred_ring.WindowKind(base, hmax);
-    const uint8_t* pred_present_slots = pred_ring.present() + base;
 
     // Error map of this frame, if requested.
     ErrorMap* map = nullptr;
@@ -429,76 +618,34 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
     const int block_first = gt_rect.Empty() ? 0 : gt_rect.b0 / kBlockRows;
     const int block_last = gt_rect.Empty() ? 0 : (gt_rect.b1 + kBlockRows - 1) / kBlockRows;
 
+    std::vector<double> present_h(hmax + 1);
+    for (int h = 0; h <= hmax; ++h) present_h[h] = pred_ring.Present(t + h) ? 1.0 : 0.0;
+    const FrameWork work{&grid,
+                         gt_rect,
+                         pred_rect,
+                         pred_present,
+                         gt_hits.data(),
+                         pred_hits.data(),
+                         gt_tris.data(),
+                         pred_tris.data(),
+                         &gt_ring,
+                         &pred_ring,
+                         gt_kind,
+                         pred_kind,
+                         base,
+                         hmax,
+                         nh,
+                         region_bits,
+                         vertex_regions,
+                         present_h.data(),
+                         map,
+                         flow_h};
 #pragma omp parallel num_threads(threads)
     {
-      ThreadScratch s(nh + 1);
+      ThreadScratch scratch(nh + 1);
 #pragma omp for schedule(dynamic, 1)
       for (int block = block_first; block < block_last; ++block) {
-        BlockPartial& part = partials[block];
-        part.Reset();
-        const int b_begin = std::max(block * kBlockRows, gt_rect.b0);
-        const int b_end = std::min((block + 1) * kBlockRows, gt_rect.b1);
-        for (int b = b_begin; b < b_end; ++b) {
-          for (int a = gt_rect.a0; a < gt_rect.a1; ++a) {
-            const size_t index = grid.Index(a, b);
-            const RayHit& g = gt_hits[index];
-            if (g.prim == kNoHit) continue;
-            const Triangle& gtri = gt_tris[g.prim];
-            // Region: the vertex with the largest weight, ties to the first (SPEC 2.4).
-            const double w1 = g.u, w2 = g.v, w0 = 1.0 - w1 - w2;
-            int k = 0;
-            double wk = w0;
-            if (w1 > wk) k = 1, wk = w1;
-            if (w2 > wk) k = 2;
-            const uint32_t mask = vertex_regions[gtri[k]] & region_bits;
-            for (uint32_t m = mask; m != 0; m &= m - 1) ++part.gt[std::countr_zero(m)];
-            if (!pred_present || !pred_rect.Contains(a, b)) continue;
-            const RayHit& p = pred_hits[index];
-            if (p.prim == kNoHit) continue;
-            for (uint32_t m = mask; m != 0; m &= m - 1) ++part.both[std::countr_zero(m)];
-            if (hmax == 0 || (mask == 0 && map == nullptr)) continue;
-
-            CarryAndProject(gt_ring, gtri, g, base, hmax, gt_kind, s.gx.data(), s.gy.data(),
-                            s.gz.data(), s.gu.data(), s.gv.data(), s.gok.data());
-            CarryAndProject(pred_ring, pred_tris[p.prim], p, base, hmax, pred_kind, s.px.data(),
-                            s.py.data(), s.pz.data(), s.pu.data(), s.pv.data(), s.pok.data());
-            const double gu0 = s.gu[0], gv0 = s.gv[0], pu0 = s.pu[0], pv0 = s.pv[0];
-            const bool ok0 = s.gok[0] && s.pok[0];
-            uint32_t windows = 0;
-#pragma omp simd reduction(+ : windows)
-            for (int h = 1; h <= hmax; ++h) {
-              const double ex = (s.pu[h] - pu0) - (s.gu[h] - gu0);
-              const double ey = (s.pv[h] - pv0) - (s.gv[h] - gv0);
-              const uint32_t valid = ok0 && s.gok[h] && s.pok[h] && pred_present_slots[h];
-              const double e = std::sqrt(ex * ex + ey * ey);
-              s.err[h] = valid ? e : 0.0;
-              s.valid[h] = valid;
-              windows += valid;
-            }
-            part.pixel_windows += windows;
-            for (uint32_t m = mask; m != 0; m &= m - 1) {
-              const int r = std::countr_zero(m);
-              double* sum = &part.sum[static_cast<size_t>(r) * nh];
-              uint64_t* count = &part.count[static_cast<size_t>(r) * nh];
-              for (int h = 1; h <= hmax; ++h) {
-                sum[h - 1] += s.err[h];
-                count[h - 1] += s.valid[h];
-              }
-            }
-            if (map != nullptr) {
-              double total = 0;
-              for (int h = 1; h <= hmax; ++h) total += s.err[h];
-              map->windows[index] = static_cast<int>(windows);
-              if (windows > 0) map->mean_epe[index] = static_cast<float>(total / windows);
-              if (flow_h > 0 && s.valid[flow_h]) {
-                map->gt_flow[2 * index] = static_cast<float>(s.gu[flow_h] - gu0);
-                map->gt_flow[2 * index + 1] = static_cast<float>(s.gv[flow_h] - gv0);
-                map->pred_flow[2 * index] = static_cast<float>(s.pu[flow_h] - pu0);
-                map->pred_flow[2 * index + 1] = static_cast<float>(s.pv[flow_h] - pv0);
-              }
-            }
-          }
-        }
+        ProcessBlock(work, block, &partials[block], &scratch);
       }
     }
 
