@@ -158,6 +158,9 @@ class KrtParser {
       if (q + 1 < tok_end && *q == '+') ++q;
       double v = 0;
       const auto [ptr, ec] = std::from_chars(q, tok_end, v);
+      if (ec == std::errc::result_out_of_range && ptr == tok_end) {
+        Fail(line.number, "camera '{}': {}: '{}' is out of range", camera, what, token);
+      }
       if (ec != std::errc() || ptr != tok_end) {
         Fail(line.number, "camera '{}': {}: '{}' is not a number", camera, what, token);
       }

@@ -58,11 +58,33 @@ const char* SkipPlus(const char* p, const char* end) {
 // back bit-exactly (parsing to double first would round twice).
 enum class NumStatus { kOk, kGarbage, kRange, kNonFinite };
 
+// A number whose magnitude is below the type's range (from_chars reports result_out_of_range,
+// e.g. "1e-50" for float) is a valid tiny value: it becomes the nearest float (0 or a denormal).
+// Only overflow ("1e40" for float) is an error.
+template <typename T>
+bool Underflow(const char* q, const char* token_end, T* out) {
+  double d = 0;
+  const auto [ptr, ec] = std::from_chars(q, token_end, d);
+  if (ptr != token_end) return false;
+  if (ec == std::errc()) {
+    if (std::abs(d) >= 1) return false;
+    *out = static_cast<T>(d);
+    return true;
+  }
+  if (ec != std::errc::result_out_of_range) return false;
+  const char* e = std::find_if(q, token_end, [](char c) { return c == 'e' || c == 'E'; });
+  if (e + 1 >= token_end || e[1] != '-') return false;
+  *out = *q == '-' ? -T(0) : T(0);
+  return true;
+}
+
 template <typename T>
 NumStatus ParseReal(const char* p, const char* token_end, T* out) {
   const char* q = SkipPlus(p, token_end);
   const auto [ptr, ec] = std::from_chars(q, token_end, *out);
-  if (ec == std::errc::result_out_of_range) return NumStatus::kRange;
+  if (ec == std::errc::result_out_of_range) {
+    return Underflow(q, token_end, out) ? NumStatus::kOk : NumStatus::kRange;
+  }
   if (ec != std::errc() || ptr != token_end) return NumStatus::kGarbage;
   if (!std::isfinite(*out)) return NumStatus::kNonFinite;
   return NumStatus::kOk;
@@ -492,6 +514,7 @@ class PlyParser {
       }
     }
     if (!have_vertex) FailLine(body_line_ - 1, "PLY file has no vertex element");
+    if (num_vertices_ == 0) FailLine(body_line_ - 1, "PLY file has no vertices (element vertex 0)");
     mesh_.vertices.reserve(num_vertices_);
     if (has_colors_) mesh_.colors.reserve(num_vertices_);
   }

@@ -98,7 +98,8 @@ TEST_CASE("ParseKrt errors name the file and line", "[krt]") {
                     "KRT:7: camera '400002': row 2 of [R|t] has more than 4 numbers");
   CHECK_INPUT_ERROR(ParseKrt(WithLine(8, "0.0 0.0 1.0 nan"), "KRT"),
                     "KRT:8: camera '400002': row 3 of [R|t]: 'nan' is not finite");
-  CHECK_INPUT_ERROR(ParseKrt(WithLine(8, "0.0 0.0 1.0 1e999"), "KRT"), "KRT:8:");
+  CHECK_INPUT_ERROR(ParseKrt(WithLine(8, "0.0 0.0 1.0 1e999"), "KRT"),
+                    "KRT:8: camera '400002': row 3 of [R|t]: '1e999' is out of range");
   CHECK_INPUT_ERROR(ParseKrt(WithLine(8, "0.0 0.0 1.0 10x"), "KRT"), "'10x' is not a number");
   CHECK_INPUT_ERROR(ParseKrt(WithLine(2, "7763.1 0.5 1023.4"), "KRT"),
                     "KRT:2: camera '400002': K has non-zero skew K[0][1] = 0.5");

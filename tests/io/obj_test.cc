@@ -70,6 +70,12 @@ TEST_CASE("ParseObj skips comments, CRLF, blank lines and other statements", "[o
   // No final newline and a leading '+'.
   const TriangleMesh n = ParseObj("v +1 2 3\nv 0 0 0\nv 1 1 1\nf 1 2 3", "t.obj");
   CHECK(n.vertices[0].x() == 1.0f);
+  // Magnitudes below float's range are tiny values, not errors (only overflow is).
+  const TriangleMesh tiny = ParseObj("v 1e-50 -1e-400 1e-45\n", "t.obj");
+  CHECK(tiny.vertices[0].x() == 0.0f);
+  CHECK(tiny.vertices[0].y() == 0.0f);
+  CHECK(std::signbit(tiny.vertices[0].y()));
+  CHECK(tiny.vertices[0].z() == std::numeric_limits<float>::denorm_min());
   CHECK(n.NumTriangles() == 1);
 }
 

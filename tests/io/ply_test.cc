@@ -239,6 +239,11 @@ TEST_CASE("ParsePly header errors", "[ply]") {
       "vertex property 'x' must be float or double");
   CHECK_INPUT_ERROR(ParsePly("ply\nformat ascii 1.0\nelement face 0\nend_header\n", "h.ply"),
                     "no vertex element");
+  CHECK_INPUT_ERROR(
+      ParsePly("ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+               "property float z\nend_header\n",
+               "h.ply"),
+      "h.ply:7: PLY file has no vertices");
   CHECK_INPUT_ERROR(ParsePly("ply\nformat ascii 1.0\nbogus line\nend_header\n", "h.ply"),
                     "h.ply:3: unknown PLY header keyword 'bogus'");
   // A header with an absurd count is refused before reading (or allocating for) the body.
