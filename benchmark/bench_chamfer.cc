@@ -20,6 +20,7 @@
 #include "core/sequence.h"
 #include "core/topology.h"
 #include "metrics/chamfer.h"
+#include "metrics/closest_point.h"
 
 namespace {
 
@@ -60,11 +61,19 @@ Mesh UvSphere(int rings, int segments) {
   return m;
 }
 
+// Ellipsoid with an elongated nose and two eye sockets (the shape of
+// tests/metrics/chamfer_test.cc), plus an optional smooth deformation of amplitude `deform` mm.
 V Head(const V& u, double deform) {
-  const double angle = std::acos(std::clamp(u.z(), -1.0, 1.0));
-  const double nose = 15 * std::exp(-angle * angle / (2 * 0.25 * 0.25));
+  double relief = 0;
+  if (u.z() > 0) {
+    const V eye_r = V(-0.35, 0.3, 0.89).normalized(), eye_l = V(0.35, 0.3, 0.89).normalized();
+    const double ax = std::atan2(u.x(), u.z()), ay = std::atan2(u.y(), u.z());
+    relief = 18 * std::exp(-(ax * ax / (2 * 0.12 * 0.12) + ay * ay / (2 * 0.3 * 0.3))) -
+             8 * std::exp(-(u - eye_r).squaredNorm() / (2 * 0.1 * 0.1)) -
+             8 * std::exp(-(u - eye_l).squaredNorm() / (2 * 0.1 * 0.1));
+  }
   const double wobble = deform * std::sin(5 * u.x()) * std::cos(4 * u.y());
-  return 80 * V(1, 1.25, 0.9).cwiseProduct(u) + (nose + wobble) * u;
+  return 80 * V(1, 1.25, 0.9).cwiseProduct(u) + (relief + wobble) * u;
 }
 
 ssme::Topology MakeTopology(const Mesh& m) {
@@ -155,6 +164,21 @@ int main(int argc, char** argv) {
       "scale {:.6f} (expected {:.6f})\n",
       f.iterations, f.converged, f.final_msd, result.regions[0].cd->mean, f.gt_from_pred.scale,
       1 / move.scale);
+  // Parts of the fixed cost: the index build and one pass of plain queries over all GT vertices.
+  {
+    std::vector<V> pv, gv;
+    for (const auto& v : pred.vertices) pv.push_back(v.cast<double>());
+    for (const auto& v : gt.vertices) gv.push_back(f.gt_from_pred.Inverse() * v.cast<double>());
+    const double t0 = CpuMs();
+    const ssme::ClosestPointIndex index(pv, pred.triangles);
+    const double t1 = CpuMs();
+    double sum = 0;
+    for (const V& g : gv) sum += index.Query(g).distance;
+    const double t2 = CpuMs();
+    fmt::print("index build {:.2f} ms CPU; {} plain queries {:.2f} ms CPU ({:.0f} ns each)\n",
+               t1 - t0, gv.size(), t2 - t1, (t2 - t1) * 1e6 / gv.size());
+    if (!(sum >= 0)) return 1;
+  }
   fmt::print(
       "ms per frame: median {:.2f}, min {:.2f} wall; median {:.2f}, min {:.2f} CPU; over {} "
       "runs (target <= 20)\n",

@@ -16,7 +16,9 @@
 //   3. d_i = dist(g_i, T(P)) for every GT vertex i with the final T.
 // Closest points are exact point-to-triangle (metrics/closest_point.h) on T(P). Implementation
 // choice: the BVH is built once per frame on P and the query is T^{-1}(g): for a similarity
-// dist(g, T(P)) = s * dist(T^{-1}(g), P) and the closest point is T(q'), exactly.
+// dist(g, T(P)) = s * dist(T^{-1}(g), P) and the closest point is T(q'), exactly. The ICP loop
+// queries through ClosestPointIndex::QueryNear (per-point candidate lists reused while the
+// transform moves little; the same answers as a fresh query).
 //
 // Statistics per region r and sequence, pooled over the GT vertices of r in all evaluated frames:
 // mean, median (even count: the mean of the two middle values) and population std

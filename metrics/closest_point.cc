@@ -150,6 +150,7 @@ struct QueryState {
   const std::vector<Eigen::Vector4d>* spheres;
   const std::vector<Eigen::Vector3d>* vertices;
   const std::vector<Triangle>* triangles;
+  const Eigen::Vector3d* corners;  // A, B, C of each triangle, contiguous (cache-friendly)
   Eigen::Vector3d p;
   double margin;  // absolute radius margin for float rounding of the BVH and the query point
   TrianglePoint best;
@@ -158,9 +159,8 @@ struct QueryState {
 
   // Tests triangle f; keeps the closer (ties: the smaller id). Returns the distance to f.
   double Visit(uint32_t f) {
-    const Triangle& t = (*triangles)[f];
-    const TrianglePoint q =
-        ClosestPointOnTriangle(p, (*vertices)[t[0]], (*vertices)[t[1]], (*vertices)[t[2]]);
+    const Eigen::Vector3d* c = corners + 3 * size_t{f};
+    const TrianglePoint q = ClosestPointOnTriangle(p, c[0], c[1], c[2]);
     const double d2 = (p - q.point).squaredNorm();
     if (d2 < best_d2 || (d2 == best_d2 && f < best_triangle)) {
       best_d2 = d2;
@@ -212,6 +212,7 @@ struct ClosestPointIndex::Impl {
   // The triangles around each vertex (CSR): vertex v's are ring[ring_begin[v] .. ring_begin[v+1]).
   std::vector<uint32_t> ring_begin, ring;
   std::vector<Eigen::Vector4d> spheres;
+  std::vector<Eigen::Vector3d> corners;
   std::unique_ptr<KdTree> kdtree;
   double extent = 0;       // max |coordinate| of the vertices
   double near_margin = 0;  // QueryNear's radius slack: 1e-3 of the bounding-box diagonal
@@ -252,6 +253,10 @@ ClosestPointIndex::ClosestPointIndex(std::vector<Eigen::Vector3d> vertices,
       impl_->cloud.points.push_back(vertices_[i]);
       impl_->cloud_vertex.push_back(static_cast<uint32_t>(i));
     }
+  }
+  impl_->corners.resize(3 * triangles_.size());
+  for (size_t f = 0; f < triangles_.size(); ++f) {
+    for (int k = 0; k < 3; ++k) impl_->corners[3 * f + k] = vertices_[triangles_[f][k]];
   }
   impl_->spheres.resize(triangles_.size());
   for (size_t f = 0; f < triangles_.size(); ++f) {
@@ -337,21 +342,30 @@ ClosestPoint ClosestPointIndex::QueryNear(const Eigen::Vector3d& p, NearCache* c
   if (!p.allFinite()) throw InputError("closest point: the query point is not finite");
   QueryState state;
   state.spheres = &impl_->spheres;
+  state.corners = impl_->corners.data();
   state.vertices = &vertices_;
   state.triangles = &triangles_;
   state.p = p;
   state.margin = 1e-6 * (impl_->extent + p.cwiseAbs().maxCoeff());
   double upper_bound;
+  bool hit = false;
   if (cache->radius >= 0) {
-    upper_bound = TriangleDistance(p, cache->last);
+    upper_bound = state.Visit(cache->last);
     // The 1e-12 keeps the containment argument valid under the rounding of the distances.
     if ((p - cache->centre).norm() + upper_bound <= cache->radius * (1 - 1e-12)) {
-      for (uint32_t f : cache->triangles) state.Visit(f);
+      hit = true;
+      for (uint32_t f : cache->triangles) {
+        if (f == cache->last) continue;
+        const Eigen::Vector4d& s = impl_->spheres[f];
+        const double lower = (p - s.head<3>()).norm() - s[3];
+        if (lower > 0 && lower * lower > state.best_d2 * (1 + 1e-9)) continue;
+        state.Visit(f);
+      }
     }
   } else {
     upper_bound = SeedBound(p);
   }
-  if (state.best_triangle == kNoTriangle) {
+  if (!hit) {
     cache->centre = p;
     cache->radius = upper_bound + impl_->near_margin;
     cache->triangles.clear();
@@ -386,6 +400,7 @@ ClosestPoint ClosestPointIndex::QueryWithRadius(const Eigen::Vector3d& p,
                                                 double upper_bound) const {
   QueryState state;
   state.spheres = &impl_->spheres;
+  state.corners = impl_->corners.data();
   state.vertices = &vertices_;
   state.triangles = &triangles_;
   state.p = p;

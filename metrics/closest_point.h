@@ -11,7 +11,9 @@
 // routine in the callback (Debian's Embree ships no closest-point helper). The initial radius is
 // an upper bound of the distance: the distance to the nearest vertex used by a triangle
 // (nanoflann KD-tree), or the distance to a hint triangle (e.g. the previous ICP iteration's
-// answer), inflated by a margin that covers the float rounding of the BVH.
+// answer), inflated by a margin that covers the float rounding of the BVH. Candidates whose
+// bounding sphere is strictly farther than the best so far are skipped before the exact test.
+// Cost (bench_chamfer, one core): ~3 ms to index 10k triangles, ~0.7 us per fresh query.
 
 #include <Eigen/Core>
 #include <cstdint>
