@@ -84,8 +84,16 @@ void ValidateOptions(const MethodSpec& spec, const std::string& where) {
     if (sigma > 1e4)
       throw InputError(fmt::format("{}: options.temporal_sigma is too large", where));
   }
-  if (o.contains("sanity_check") && !o.at("sanity_check").is_boolean()) {
-    throw InputError(fmt::format("{}: options.sanity_check must be true or false", where));
+  if (o.contains("sanity_check")) {
+    const auto& value = o.at("sanity_check");
+    const bool ok = value.is_boolean() ||
+                    (value.is_string() && (value == "warn" || value == "error" || value == "off"));
+    if (!ok) {
+      throw InputError(fmt::format(
+          "{}: options.sanity_check must be \"warn\" (default), \"error\", \"off\", true "
+          "(= \"error\") or false (= \"off\")",
+          where));
+    }
   }
   if (o.contains("min_inside_fraction")) {
     const auto& value = o.at("min_inside_fraction");
@@ -182,6 +190,19 @@ class PredictionSource : public FrameSource {
     return mesh;
   }
 
+  void SetSanityErrors(bool errors) { sanity_errors_ = errors; }
+  MeshFrame LoadUnchecked(size_t t) const {
+    const bool saved = sanity_errors_;
+    sanity_errors_ = false;
+    MeshFrame frame = LoadFrame(t);
+    sanity_errors_ = saved;
+    return frame;
+  }
+  int width() const { return width_; }
+  int height() const { return height_; }
+  double min_inside() const { return min_inside_; }
+  const std::string& adapter() const { return adapter_; }
+
   void SetFirst(size_t t, std::vector<Triangle> triangles) {
     first_ = t;
     triangles_ = std::move(triangles);
@@ -199,7 +220,10 @@ class PredictionSource : public FrameSource {
           files_[t], names_[t], names_[first_], files_[first_]));
     }
     MeshFrame frame = converter_->Convert(std::move(mesh.vertices), names_[t], files_[t]);
-    CheckInside(frame, width_, height_, min_inside_, adapter_, files_[t], names_[t]);
+    // In "warn" mode only the first present frame is checked, by OpenPrediction.
+    if (sanity_errors_) {
+      CheckInside(frame, width_, height_, min_inside_, adapter_, files_[t], names_[t]);
+    }
     return frame;
   }
 
@@ -211,6 +235,7 @@ class PredictionSource : public FrameSource {
   std::string topology_name_, adapter_;
   int width_, height_;
   double min_inside_;
+  mutable bool sanity_errors_ = true;  // only toggled before the source is shared
   size_t first_ = 0;
   std::vector<Triangle> triangles_;
 };
@@ -340,7 +365,7 @@ std::vector<MethodEntry> LoadMethod(const std::string& method_dir) {
 }
 
 PredictionSequence OpenPrediction(const MethodEntry& entry, const GtDataset& gt,
-                                  size_t sequence_index) {
+                                  size_t sequence_index, bool strict_sanity) {
   if (sequence_index >= gt.sequences.size()) {
     throw InputError(fmt::format("sequence index {} out of range ({} GT sequences)", sequence_index,
                                  gt.sequences.size()));
@@ -410,7 +435,16 @@ PredictionSequence OpenPrediction(const MethodEntry& entry, const GtDataset& gt,
     }
   }
   const auto& options = entry.spec.options;
-  const bool sanity = !options.contains("sanity_check") || options.at("sanity_check").get<bool>();
+  // Sanity checks (docs/adapters.md): "warn" (default) reports violations in result.warnings and
+  // goes on, since a poor but valid prediction must still get its numbers; "error" (or --strict)
+  // makes them InputErrors; "off" skips them.
+  std::string mode = "warn";
+  if (options.contains("sanity_check")) {
+    const auto& value = options.at("sanity_check");
+    mode = value.is_boolean() ? (value.get<bool>() ? "error" : "off") : value.get<std::string>();
+  }
+  if (strict_sanity && mode == "warn") mode = "error";
+  const bool sanity = mode != "off";
   const double min_inside = !sanity ? 0.0
                                     : (options.contains("min_inside_fraction")
                                            ? options.at("min_inside_fraction").get<double>()
@@ -418,14 +452,24 @@ PredictionSequence OpenPrediction(const MethodEntry& entry, const GtDataset& gt,
   auto source = std::make_shared<PredictionSource>(
       names, files, std::move(converter), entry.topology.num_vertices, entry.topology.name,
       entry.spec.adapter, gt.spec.width, gt.spec.height, min_inside);
+  source->SetSanityErrors(mode == "error");
   if (!context.present.empty()) {
     size_t first = 0;
     while (files[first].empty()) ++first;
     source->SetFirst(first, source->ReadChecked(first).triangles);
-    const MeshFrame frame = source->LoadFrame(first);
-    if (sanity && gt_sequence.source) {
-      CheckKeypoints(entry, gt.topology, gt_sequence.source->LoadFrame(first), frame, files[first],
-                     names[first]);
+    const MeshFrame frame = source->LoadUnchecked(first);
+    try {
+      if (sanity) {
+        CheckInside(frame, gt.spec.width, gt.spec.height, min_inside, entry.spec.adapter,
+                    files[first], names[first]);
+        if (gt_sequence.source) {
+          CheckKeypoints(entry, gt.topology, gt_sequence.source->LoadFrame(first), frame,
+                         files[first], names[first]);
+        }
+      }
+    } catch (const InputError& e) {
+      if (mode == "error") throw;
+      result.warnings.push_back(e.what());
     }
   }
   result.source = source;

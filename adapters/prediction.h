@@ -26,7 +26,8 @@ struct MethodEntry {
 };
 
 // Reads method.json and the topology, checks the adapter name and its options. Throws InputError.
-// Options of every adapter: "temporal_sigma" (frames, > 0), "sanity_check" (bool, default true),
+// Options of every adapter: "temporal_sigma" (frames, > 0), "sanity_check" ("warn" | "error" |
+// "off", or a bool; default "warn"),
 // "min_inside_fraction" (in [0, 1], default 0.5). Adapter options: screen: "y_flip" ("none" | "H" |
 // "H-1", required), "depth" ("larger-is-closer" | "smaller-is-closer", required); ortho_crop:
 // "prescale" (> 0, default 1); mpt: "units_to_mm" (> 0, default 1). An unknown option is an
@@ -41,6 +42,7 @@ struct PredictionSequence {
   std::shared_ptr<const FrameSource> source;  // NumFrames() == GT frame count
   std::vector<size_t> missing_frames;         // GT frame indices without a predicted mesh
   std::vector<std::string> unmatched_files;   // predicted mesh files matching no GT frame
+  std::vector<std::string> warnings;          // sanity-check violations in "warn" mode
 };
 
 // Opens the prediction of GT sequence `sequence_index` under the entry's adapter. Frames are
@@ -55,7 +57,10 @@ struct PredictionSequence {
 // that does not exist means every frame is missing. Checks the files the adapter needs up front
 // (cameras/cams/crops entries for every present mesh, vertex counts against the topology on load).
 // Throws InputError naming the file.
+// Sanity-check mode: method.json "sanity_check": "warn" (default: violations go to `warnings`,
+// checked on the first present frame), "error" or true (InputError, checked on every frame), "off"
+// or false. strict_sanity (ssme_eval --strict) turns "warn" into "error".
 PredictionSequence OpenPrediction(const MethodEntry& entry, const GtDataset& gt,
-                                  size_t sequence_index);
+                                  size_t sequence_index, bool strict_sanity = false);
 
 }  // namespace ssme

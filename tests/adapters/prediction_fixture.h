@@ -121,10 +121,16 @@ struct Fixture {
   std::string MethodDir(const std::string& name, const std::string& adapter,
                         const std::string& options, int topology_vertices = -1) const {
     const std::string dir = root + "/pred/" + name;
+    // These tests exercise the checks as errors; the default "warn" mode is tested on its own.
+    std::string all_options = options;
+    if (options.find("sanity_check") == std::string::npos) {
+      all_options = options.empty() ? "\"sanity_check\": \"error\""
+                                    : options + ", \"sanity_check\": \"error\"";
+    }
     WriteText(dir + "/method.json",
               fmt::format("{{\"name\": \"{}\", \"adapter\": \"{}\", \"topology\": \"topo.json\", "
                           "\"category\": \"single-image\", \"options\": {{{}}}}}",
-                          name, adapter, options));
+                          name, adapter, all_options));
     WriteText(
         dir + "/topo.json",
         TopologyJson("pred_grid", topology_vertices < 0 ? face.vertices.size() : topology_vertices,

@@ -210,6 +210,14 @@ TEST_CASE("Convention mistakes are caught with a message naming file, frame and 
     // ... unless the sanity checks are switched off.
     const std::string off = fx.MethodDir("offimage", "perspective", "\"sanity_check\": false");
     CHECK_NOTHROW(Open(fx, off));
+    // The default "warn" mode reports the problem and still evaluates; strict makes it an error.
+    const std::string warn = fx.MethodDir("offimage", "perspective", "\"sanity_check\": \"warn\"");
+    const PredictionSequence warned = Open(fx, warn);
+    REQUIRE(warned.warnings.size() == 1);
+    CHECK_THAT(warned.warnings[0], Catch::Contains("project inside"));
+    CHECK_NOTHROW(warned.source->LoadFrame(1));
+    CHECK_THROWS_WITH(OpenPrediction(LoadMethod(warn).front(), fx.gt, 0, /*strict_sanity=*/true),
+                      Catch::Contains("project inside"));
   }
 }
 
