@@ -92,6 +92,15 @@ class ProceduralSource : public FrameSource {
   size_t frames_;
 };
 
+// User + system CPU seconds of the process so far (the machine is shared: wall time alone
+// says little).
+double CpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_utime.tv_sec + usage.ru_stime.tv_sec +
+         1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
+
 double PeakRssMiB() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -142,15 +151,19 @@ int main(int argc, char** argv) {
     options.num_windows = windows;
     options.stride = stride;
     options.num_threads = threads[run];
+    const double cpu_start = CpuSeconds();
     const auto start = std::chrono::steady_clock::now();
     const SsmeSequenceResult result = ComputeSsme(input, options);
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double cpu = CpuSeconds() - cpu_start;
     fmt::print(
         "threads {}: wall {:.3f} s, {:.1f} M rays ({:.1f} M rays/s), {:.3f} G "
         "pixel-windows ({:.3f} G/s), peak RSS {:.1f} MiB\n",
         threads[run], wall, result.rays_cast * 1e-6, result.rays_cast * 1e-6 / wall,
         result.pixel_windows * 1e-9, result.pixel_windows * 1e-9 / wall, PeakRssMiB());
+    fmt::print("  cpu {:.3f} s: {:.1f} M rays per cpu-s, {:.3f} G pixel-windows per cpu-s\n", cpu,
+               result.rays_cast * 1e-6 / cpu, result.pixel_windows * 1e-9 / cpu);
     fmt::print(
         "  time: load {:.3f} s, scene build {:.3f} s, ray cast {:.3f} s, carry+compare "
         "{:.3f} s\n",
