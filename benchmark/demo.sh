@@ -4,6 +4,8 @@
 # generates it into <build-dir>/demo_data when missing or made by another ssme_synth build, then runs
 #   <build-dir>/benchmark/ssme_eval --gt <build-dir>/demo_data/gt --pred <build-dir>/demo_data/pred
 #                                   --out ssme_out [extra args]
+# Unless the extra args set --cd-every, CD runs on every 10th frame (6 frames per sequence): CD
+# with ICP costs about 4x the SSME per frame, and the demo must stay under 2 minutes on 2 cores.
 # Environment: SSME_DEMO_OUT (default ssme_out), SSME_DEMO_SEED (default 1).
 set -euo pipefail
 
@@ -40,8 +42,13 @@ else
   echo "[demo] using the synthetic demo subset in $DATA" >&2
 fi
 
+DEFAULTS=(--cd-every 10)
+for arg in "$@"; do
+  case "$arg" in --cd-every|--cd-every=*) DEFAULTS=() ;; esac
+done
+
 start=$(date +%s)
-"$EVAL" --gt "$DATA/gt" --pred "$DATA/pred" --out "$OUT" "$@"
+"$EVAL" --gt "$DATA/gt" --pred "$DATA/pred" --out "$OUT" "${DEFAULTS[@]}" "$@"
 end=$(date +%s)
 echo "[demo] ssme_eval took $((end - start)) s" >&2
 echo "[demo] report: $OUT/ (leaderboard.json, results/*.json and the reports beside them)" >&2

@@ -88,7 +88,7 @@ std::vector<Tracker> Trackers() {
                            .rot_jitter = 0.8,
                            .trans_jitter = 1.0,
                            .depth_factor = 6,
-                           .detector_max_angle = 65}));
+                           .detector_max_angle = 72}));
   t.push_back(MakeTracker("3ddfa_like", "3DDFA-like", Format::kScreenH, Topo::kBfm, "single-image",
                           2.0,
                           {.identity_blend = 0.5,
