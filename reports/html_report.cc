@@ -164,7 +164,8 @@ std::string CurvePanel(const Leaderboard& board, const std::string& category,
   }
   const std::vector<double> y_ticks = NiceTicks(y_max, 5);
   std::vector<double> x_ticks;
-  const double x_step = NiceTicks(num_windows, 6)[1];
+  // h is an integer: integer ticks only.
+  const double x_step = std::max(1.0, std::round(NiceTicks(num_windows, 6)[1]));
   for (double x = x_step; x <= num_windows + 1e-9; x += x_step) x_ticks.push_back(x);
   if (x_ticks.empty() || x_ticks.front() != 1) x_ticks.insert(x_ticks.begin(), 1);
   std::string out = fmt::format(

@@ -42,10 +42,13 @@ std::vector<std::string> Cells(const std::string& row) {
 
 std::vector<EntryResult> PaperLike() {
   // DECA-like (single image + smoothed), MPT-like (sequence only, no ears), Ours.
-  return {SampleEntry("DECA", "deca", "single-image", 5.66, 1.37),
-          SampleEntry("DECA", "deca_smoothed", "sequence", 5.26, 1.37),
-          SampleEntry("MPT", "mpt", "sequence", 5.74, 1.30, false),
-          SampleEntry("Ours", "ours", "single-image", 2.58, 1.20)};
+  std::vector<EntryResult> results = {SampleEntry("DECA", "deca", "single-image", 5.66, 1.37),
+                                      SampleEntry("DECA", "deca_smoothed", "sequence", 5.26, 1.37),
+                                      SampleEntry("MPT", "mpt", "sequence", 5.74, 1.30, false),
+                                      SampleEntry("Ours", "ours", "single-image", 2.58, 1.20)};
+  results[1].method.folder = "deca";  // the smoothed entry of the deca folder (same row)
+  results[1].method.temporal_sigma = 2;
+  return results;
 }
 
 }  // namespace
