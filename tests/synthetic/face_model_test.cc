@@ -4,7 +4,9 @@
 
 #include "synthetic/face_model.h"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "io/dataset_json.h"
@@ -41,6 +43,26 @@ TEST_CASE("the embedded canonical mesh is the committed OBJ", "[synthetic]") {
   CHECK(hi.x() - lo.x() == Approx(154.86).margin(0.1));
   CHECK(hi.y() - lo.y() == Approx(176.65).margin(0.1));
   CHECK(lo.x() == -hi.x());  // symmetric about x = 0
+}
+
+TEST_CASE("the embedded landmark groups are the committed landmark_groups.json", "[synthetic]") {
+  const auto json = nlohmann::json::parse(
+      ReadFileToString(SSME_SOURCE_DIR "/synthetic/mediapipe/landmark_groups.json"));
+  CHECK(json.at("FACEMESH_LIPS").get<std::vector<uint32_t>>() == kFacemeshLips);
+  CHECK(json.at("FACEMESH_LEFT_EYE").get<std::vector<uint32_t>>() == kFacemeshLeftEye);
+  CHECK(json.at("FACEMESH_RIGHT_EYE").get<std::vector<uint32_t>>() == kFacemeshRightEye);
+  CHECK(json.at("FACEMESH_LEFT_EYEBROW").get<std::vector<uint32_t>>() == kFacemeshLeftEyebrow);
+  CHECK(json.at("FACEMESH_RIGHT_EYEBROW").get<std::vector<uint32_t>>() == kFacemeshRightEyebrow);
+  CHECK(json.at("FACEMESH_FACE_OVAL").get<std::vector<uint32_t>>() == kFacemeshFaceOval);
+  // MediaPipe's RIGHT_EYE is the subject's right: the eye corners 33 and 133 at negative x.
+  const TriangleMesh mesh = CanonicalMesh();
+  for (uint32_t v : kFacemeshRightEye) CHECK(mesh.vertices[v].x() < 0);
+  for (uint32_t v : kFacemeshLeftEye) CHECK(mesh.vertices[v].x() > 0);
+  CHECK(std::count(kFacemeshRightEye.begin(), kFacemeshRightEye.end(), 33u) == 1);
+  CHECK(std::count(kFacemeshLips.begin(), kFacemeshLips.end(), 61u) == 1);
+  CHECK(std::count(kFacemeshLips.begin(), kFacemeshLips.end(), 291u) == 1);
+  // The face oval is the mask's boundary: 36 vertices, 36 boundary edges.
+  CHECK(kFacemeshFaceOval.size() == 36);
 }
 
 TEST_CASE("Loop subdivision of one triangle and of a closed tetrahedron", "[synthetic]") {
