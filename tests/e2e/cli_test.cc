@@ -36,7 +36,8 @@ RunResult Run(const std::string& args) {
   static int counter = 0;
   const fs::path err = kWork / fmt::format("stderr_{}.txt", counter++);
   fs::create_directories(kWork);
-  const std::string command = fmt::format("{} {} 2> {}", SSME_EVAL_EXE, args, err.string());
+  const std::string command =
+      fmt::format("{} {} > {}.stdout 2> {}", SSME_EVAL_EXE, args, err.string(), err.string());
   const int status = std::system(command.c_str());
   RunResult result;
   result.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -131,7 +132,7 @@ void AddPlaneMethod(const fs::path& pred, const std::string& folder, const std::
   WriteText(dir / "topology.json", PlaneTopology());
   WriteText(dir / "s1" / "cameras.json",
             R"({"image_size": [64, 48], "camera": {"K": [[50, 0, 31.5], [0, 50, 23.5], [0, 0, 1]],
-                "R": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "t": [0, 0, 0], "dist": []}})");
+                "R": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "t": [0, 0, 0], "dist": [0, 0, 0, 0]}})");
   const auto frames = PlaneFrames();
   for (int t = 0; t < kPlaneFrames; ++t) {
     WriteText(dir / "s1" / "meshes" / (frames[t] + ".obj"), PlaneObj(speed * t));
@@ -323,8 +324,11 @@ TEST_CASE("Synthetic tiny subset: schemas and numbers equal to the library's") {
       if (value["cd"].is_null()) CHECK(value["cd_reason"].is_string());
     }
   }
+  // Results and leaderboard (the cache embeds base64, where "NaN" can occur as text).
   for (const auto& item : fs::recursive_directory_iterator(out)) {
-    if (item.is_regular_file() && item.path().extension() == ".json") {
+    if (item.is_regular_file() && item.path().extension() == ".json" &&
+        item.path().parent_path().filename() != "cache" &&
+        item.path().parent_path().parent_path().filename() != "cache") {
       CHECK(ReadWholeFile(item.path().string()).find("NaN") == std::string::npos);
     }
   }
