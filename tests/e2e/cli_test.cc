@@ -470,9 +470,9 @@ TEST_CASE("Resume after an interrupted run gives identical outputs") {
   fs::remove_all(rebuilt);
   std::string files;
   for (const auto& item : fs::directory_iterator(dir / "results")) {
-    files += " " + item.path().string();
+    files += fmt::format(" {}", item.path().string());
   }
-  REQUIRE(Run("leaderboard" + files + " --out " + rebuilt.string()).code == 0);
+  REQUIRE(Run(fmt::format("leaderboard{} --out {}", files, rebuilt.string())).code == 0);
   for (const char* name :
        {"leaderboard.json", "leaderboard.md", "leaderboard.tex", "report.html"}) {
     INFO(name);
