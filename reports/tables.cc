@@ -33,12 +33,14 @@ TableLayout BuildTableLayout(const Leaderboard& board) {
       for (const std::string& region : regions) layout.columns.push_back({category, is_cd, region});
     }
   }
-  // Rows keyed by (method name, folder), in order of first appearance.
+  // Rows keyed by method name (one row per method, its single-image and sequence entries side by
+  // side as in the paper's Table 2; the runner keeps names unique per category), in order of first
+  // appearance.
   std::vector<std::pair<std::string, std::string>> keys;
   std::map<std::pair<std::string, std::string>, std::map<std::string, const EntryResult*>> cells;
   for (const LeaderboardRow& row : board.rows) {
     const MethodInfo& method = row.entry->method;
-    const auto key = std::make_pair(method.name, method.folder);
+    const auto key = std::make_pair(method.name, std::string());
     if (!cells.count(key)) keys.push_back(key);
     cells[key].emplace(method.category, row.entry);
   }

@@ -121,12 +121,12 @@ std::vector<std::string> PlaneFrames() {
 }
 
 void AddPlaneMethod(const fs::path& pred, const std::string& folder, const std::string& name,
-                    double speed) {
+                    double speed, const std::string& category = "sequence") {
   const fs::path dir = pred / folder;
   WriteText(dir / "method.json", json({{"name", name},
                                        {"adapter", "perspective"},
                                        {"topology", "topology.json"},
-                                       {"category", "sequence"},
+                                       {"category", category},
                                        {"options", json::object()}})
                                      .dump(1));
   WriteText(dir / "topology.json", PlaneTopology());
@@ -253,6 +253,17 @@ TEST_CASE("Exit codes for bad input (SPEC 6)") {
   CHECK(duplicate.code == 3);
   CHECK(duplicate.err.find("Double speed") != std::string::npos);
   fs::remove_all(root / "pred" / "double_copy");
+  // The same name in the other category is one method evaluated both ways (Table 2's two blocks).
+  AddPlaneMethod(root / "pred", "double_single", "Double speed", 0.4, "single-image");
+  const RunResult both = Run(fmt::format("--gt {} --pred {} --out {}_both --windows 2 --quiet", gt,
+                                         pred, out));
+  CHECK(both.code == 0);
+  std::ifstream table_file(fs::path(out + "_both") / "leaderboard.md");
+  const std::string table((std::istreambuf_iterator<char>(table_file)),
+                          std::istreambuf_iterator<char>());
+  CHECK(table.find("| Double speed |") != std::string::npos);
+  CHECK(table.find("| Double speed |", table.find("| Double speed |") + 1) == std::string::npos);
+  fs::remove_all(root / "pred" / "double_single");
 
   // Malformed data: a truncated OBJ line, and a broken benchmark.json.
   WriteText(root / "gt" / "subj" / "tracked_mesh" / "seg" / "000003.obj", "v 1 2\n");
