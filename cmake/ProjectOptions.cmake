@@ -2,6 +2,11 @@
 # No -march=native: results and binaries must be portable (Embree dispatches SIMD at run time).
 add_library(ssme_options INTERFACE)
 target_compile_options(ssme_options INTERFACE -Wall -Wextra)
+# GCC 12's -Wrestrict misfires inside libstdc++'s std::string concatenation at -O3 (GCC bug
+# 105329), not in our code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(ssme_options INTERFACE -Wno-restrict)
+endif()
 
 set(SSME_SANITIZE "" CACHE STRING "Sanitizers to enable, e.g. address,undefined")
 if(SSME_SANITIZE)
