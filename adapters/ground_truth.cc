@@ -74,9 +74,18 @@ std::vector<std::string> ReadFrameList(const std::string& path, const std::strin
                                    line_number, tokens.size()));
     }
     if (tokens[0] != segment) continue;
+    // Frame names become file names of outputs (error maps): one safe path component (issue 8).
+    if (const std::string reason = UnsafeFileNameReason(tokens[1]); !reason.empty()) {
+      throw InputError(fmt::format("{}:{}: frame name cannot be used as a file name ({})", path,
+                                   line_number, reason));
+    }
     if (!seen.insert(tokens[1]).second) {
       throw InputError(fmt::format("{}:{}: frame {} of segment {} is listed twice", path,
                                    line_number, tokens[1], segment));
+    }
+    if (frames.size() == kMaxSequenceFrames) {
+      throw InputError(fmt::format("{}:{}: segment {} has more than {} frames: refusing to read",
+                                   path, line_number, segment, kMaxSequenceFrames));
     }
     frames.push_back(tokens[1]);
   }
@@ -202,6 +211,11 @@ GtSequence LoadSequence(const std::string& dir, const std::string& benchmark_pat
     if (!entry.is_regular_file(ec)) continue;
     const std::string ext = entry.path().extension().string();
     const std::string stem = entry.path().stem().string();
+    if (ext != ".obj" && ext != ".bin") continue;
+    if (mesh_files.size() == kMaxSequenceFrames && !mesh_files.count(stem)) {
+      throw InputError(fmt::format("{}: {} has more than {} meshes: refusing to read", where,
+                                   mesh_dir.string(), kMaxSequenceFrames));
+    }
     if (ext == ".obj") mesh_files[stem].first = true;
     if (ext == ".bin") mesh_files[stem].second = true;
   }

@@ -340,6 +340,11 @@ std::vector<MethodEntry> LoadMethod(const std::string& method_dir) {
   if (entry.folder.empty() || entry.folder == "." || entry.folder == "..") {
     entry.folder = fs::absolute(normal, ec).lexically_normal().filename().string();
   }
+  // The folder names results/<folder>.json and the cache (issue 8: outputs stay inside --out).
+  if (const std::string reason = UnsafeFileNameReason(entry.folder); !reason.empty()) {
+    throw InputError(fmt::format("{}: the method folder name cannot be used as a file name ({})",
+                                 method_dir, reason));
+  }
   entry.id = entry.folder;
   entry.spec = ReadMethodJson(path);
   const std::vector<std::string> adapters = AdapterNames();
@@ -381,7 +386,18 @@ PredictionSequence OpenPrediction(const MethodEntry& entry, const GtDataset& gt,
   if (fs::is_directory(mesh_dir, ec)) {
     std::vector<fs::path> entries;
     for (const auto& file : fs::directory_iterator(mesh_dir, ec)) {
-      if (file.is_regular_file(ec)) entries.push_back(file.path());
+      std::error_code file_ec;
+      if (file.is_regular_file(file_ec)) {
+        entries.push_back(file.path());
+        continue;
+      }
+      // A mesh name that is not a readable file (a symlink loop, a dangling link, a folder) would
+      // otherwise pass for a missing frame.
+      const std::string ext = Lower(file.path().extension().string());
+      if (ext == ".obj" || ext == ".ply") {
+        throw InputError(fmt::format("{}: not a regular file{}", file.path().string(),
+                                     file_ec ? " (" + file_ec.message() + ")" : ""));
+      }
     }
     if (ec) throw InputError(fmt::format("{}: cannot list: {}", mesh_dir.string(), ec.message()));
     std::sort(entries.begin(), entries.end());

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <set>
+#include <unordered_set>
 
 #include "core/error.h"
 #include "io/mesh_io.h"
@@ -190,6 +191,97 @@ std::array<uint32_t, 3> GetTriple(const Json& j, const Where& w, uint32_t num_ve
           GetVertexId(j[2], w.Index(2), num_vertices)};
 }
 
+// JSON nesting deeper than this is refused: the SPEC 5 files nest at most 4 levels, and code that
+// walks values recursively (dump() in error messages, schema checks) must stay within the stack.
+constexpr size_t kMaxJsonDepth = 64;
+
+// Builds an ordered_json DOM from nlohmann's SAX events. nlohmann's own DOM parser inserts each key
+// with ordered_map's linear search, so an object of n keys costs O(n^2): a 2 MB cameras.json with
+// 100k frames took minutes (issue 8). Here a key is appended in O(1) and checked against a hash
+// set, so a duplicate key is an InputError instead of a silent last-wins; nesting is bounded.
+class DomBuilder {
+ public:
+  using number_integer_t = Json::number_integer_t;
+  using number_unsigned_t = Json::number_unsigned_t;
+  using number_float_t = Json::number_float_t;
+  using string_t = Json::string_t;
+  using binary_t = Json::binary_t;
+
+  DomBuilder(Json* root, const std::string& path) : root_(root), path_(&path) {}
+
+  bool null() { return Put(nullptr); }
+  bool boolean(bool value) { return Put(value); }
+  bool number_integer(number_integer_t value) { return Put(value); }
+  bool number_unsigned(number_unsigned_t value) { return Put(value); }
+  bool number_float(number_float_t value, const string_t& /*text*/) { return Put(value); }
+  bool string(string_t& value) { return Put(std::move(value)); }
+  bool binary(binary_t& value) { return Put(Json::binary(std::move(value))); }
+  bool start_object(std::size_t /*size*/) { return Open(Json::object()); }
+  bool start_array(std::size_t /*size*/) { return Open(Json::array()); }
+  bool end_object() { return Close(); }
+  bool end_array() { return Close(); }
+  bool key(string_t& key) {
+    Level& level = stack_.back();
+    if (!level.keys.insert(key).second) {
+      std::string shown = key.size() > 60 ? key.substr(0, 60) + "..." : key;
+      throw InputError(
+          fmt::format("{}: invalid JSON: duplicate key \"{}\" in one object", *path_, shown));
+    }
+    key_ = std::move(key);
+    return true;
+  }
+  template <class Exception>
+  bool parse_error(std::size_t /*position*/, const std::string& /*token*/, const Exception& e) {
+    throw e;  // typed (parse_error, out_of_range), so ReadJsonFile can report the position
+  }
+
+ private:
+  struct Level {
+    Json* value;
+    std::unordered_set<std::string> keys;  // objects only
+  };
+
+  // Stores `value` in the open container (or as the root); returns where it now lives. Pointers
+  // on the stack stay valid: a container only grows while it is the innermost open one.
+  Json* Insert(Json value) {
+    if (stack_.empty()) {
+      *root_ = std::move(value);
+      return root_;
+    }
+    Json& parent = *stack_.back().value;
+    if (parent.is_array()) {
+      auto& array = parent.get_ref<Json::array_t&>();
+      array.push_back(std::move(value));
+      return &array.back();
+    }
+    auto& object = parent.get_ref<Json::object_t&>();
+    object.Json::object_t::Container::emplace_back(std::move(key_), std::move(value));
+    return &object.back().second;
+  }
+  bool Put(Json value) {
+    Insert(std::move(value));
+    return true;
+  }
+  bool Open(Json container) {
+    if (stack_.size() >= kMaxJsonDepth) {
+      throw InputError(
+          fmt::format("{}: invalid JSON: nested deeper than {} levels", *path_, kMaxJsonDepth));
+    }
+    Json* value = Insert(std::move(container));
+    stack_.push_back(Level{value, {}});
+    return true;
+  }
+  bool Close() {
+    stack_.pop_back();
+    return true;
+  }
+
+  Json* root_;
+  const std::string* path_;
+  std::vector<Level> stack_;
+  std::string key_;
+};
+
 void WriteText(const std::string& path, const std::string& text) {
   std::FILE* file = std::fopen(path.c_str(), "wb");
   if (!file) throw InputError(fmt::format("{}: cannot open for writing", path));
@@ -211,13 +303,37 @@ std::string UnsafeFileNameReason(std::string_view name) {
   }
   if (name == "." || name == "..") return "it is a relative directory";
   if (name.front() == '.') return "it starts with '.'";
+  // Names are written into JSON outputs: bytes that are not UTF-8 would come back changed.
+  for (size_t i = 0; i < name.size();) {
+    const unsigned char lead = static_cast<unsigned char>(name[i]);
+    const size_t length = lead < 0x80           ? 1
+                          : (lead >> 5) == 0x6  ? 2
+                          : (lead >> 4) == 0xe  ? 3
+                          : (lead >> 3) == 0x1e ? 4
+                                                : 0;
+    if (length == 0 || i + length > name.size()) return "it is not valid UTF-8";
+    uint32_t code = length == 1 ? lead : lead & (0x7f >> length);
+    for (size_t k = 1; k < length; ++k) {
+      const unsigned char c = static_cast<unsigned char>(name[i + k]);
+      if ((c >> 6) != 0x2) return "it is not valid UTF-8";
+      code = (code << 6) | (c & 0x3f);
+    }
+    static constexpr uint32_t kMinCode[5] = {0, 0, 0x80, 0x800, 0x10000};
+    if (code < kMinCode[length] || code > 0x10ffff || (code >= 0xd800 && code <= 0xdfff)) {
+      return "it is not valid UTF-8";  // overlong, out of range or a surrogate
+    }
+    i += length;
+  }
   return {};
 }
 
 nlohmann::ordered_json ReadJsonFile(const std::string& path) {
   const std::string text = ReadFileToString(path, kMaxJsonBytes);
   try {
-    return Json::parse(text);
+    Json root;
+    DomBuilder builder(&root, path);
+    Json::sax_parse(text, &builder);
+    return root;
   } catch (const Json::parse_error& e) {
     // nlohmann's byte is the 1-based index of the last character read.
     const size_t offset = std::min<size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
@@ -271,6 +387,9 @@ BenchmarkSpec ReadBenchmarkJson(const std::string& path) {
       const Where wf = wi.Key("frames");
       RequireArray(*frames, wf);
       if (frames->empty()) wf.Fail("empty frame list (leave the key out to use frame_list.txt)");
+      if (frames->size() > kMaxSequenceFrames) {
+        wf.Fail("{} frames, more than {}: refusing to read", frames->size(), kMaxSequenceFrames);
+      }
       std::set<std::string> seen;
       for (size_t f = 0; f < frames->size(); ++f) {
         std::string frame = GetSafeName((*frames)[f], wf.Index(f), "frame name");
@@ -315,6 +434,9 @@ CamerasFile ReadCamerasJson(const std::string& path) {
     const Where wf = w.Key("frames");
     RequireObject(*frames, wf);
     if (frames->empty()) wf.Fail("no frames");
+    if (frames->size() > kMaxSequenceFrames) {
+      wf.Fail("{} frames, more than {}: refusing to read", frames->size(), kMaxSequenceFrames);
+    }
     for (const auto& [name, value] : frames->items()) {
       const Where wn = wf.Key(name);
       const std::string reason = UnsafeFileNameReason(name);

@@ -56,12 +56,18 @@ struct CamerasFile {
 // Sequence ids, method names, subjects, segments and frame names become file or folder names
 // (issue 8: outputs never leave --out). Returns "" when `name` is one safe path component, else
 // why not: empty, longer than kMaxSafeNameBytes bytes, "." or "..", a leading '.', a '/' or '\\',
-// or a control character (< 0x20 or 0x7f).
+// a control character (< 0x20 or 0x7f), or bytes that are not UTF-8 (names go into JSON outputs).
 inline constexpr size_t kMaxSafeNameBytes = 128;
 std::string UnsafeFileNameReason(std::string_view name);
 
+// Limit (issue 8.5): a sequence of more frames (benchmark.json "frames", frame_list.txt lines of
+// one segment, mesh files of one segment, cameras.json "frames") is refused before it is stored.
+inline constexpr size_t kMaxSequenceFrames = 1'000'000;
+
 // Parses a JSON file of at most 256 MiB (UTF-8, checked by nlohmann); a syntax error becomes
-// InputError "<file>:<line>:<column>: invalid JSON: ...".
+// InputError "<file>:<line>:<column>: invalid JSON: ...". Also refused (issue 8): a key given twice
+// in one object, nesting deeper than 64 levels. Objects are built in linear time (nlohmann's
+// ordered_json parser is quadratic in the number of keys of an object).
 nlohmann::ordered_json ReadJsonFile(const std::string& path);
 
 // Schema errors read "<file>: <json path>: <problem>", e.g. "gt/benchmark.json:
@@ -74,9 +80,9 @@ BenchmarkSpec ReadBenchmarkJson(const std::string& path);
 // method.json: name (a safe file name), adapter, topology; category "single-image" | "sequence";
 // options optional object.
 MethodSpec ReadMethodJson(const std::string& path);
-// cameras.json: image_size as above; exactly one of "camera" and "frames" (non-empty, keys safe
-// file names). Each camera: K, R 3x3, t [3], dist optional with 4, 5 or 8 numbers, all finite,
-// and accepted by ToPinholeCamera.
+// cameras.json: image_size as above; exactly one of "camera" and "frames" (non-empty, at most
+// kMaxSequenceFrames, keys safe file names). Each camera: K, R 3x3, t [3], dist optional with 4, 5
+// or 8 numbers, all finite, and accepted by ToPinholeCamera.
 CamerasFile ReadCamerasJson(const std::string& path);
 // Topology descriptor: name, num_vertices in [1, 10 M], regions (an object, at most 32, file
 // order kept) of vertex ids < num_vertices; keypoints7 optional, exactly 7 entries

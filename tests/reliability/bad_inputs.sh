@@ -1,0 +1,290 @@
+#!/usr/bin/env bash
+# tests/reliability/bad_inputs.sh SSME_EVAL SSME_SYNTH WORK_DIR
+# Issue 8.3 / 8.6: runs ssme_eval on a corpus of broken trees built here at run time from the
+# synthetic "tiny" subset (GT + the perspective-adapter tracker "flowface_like"). For every case:
+#   - the exit code is the documented one (docs/reliability.md): 0, or 3 for invalid input;
+#   - never a crash (exit >= 128, a signal) or a hang (timeout 60 s -> exit 124);
+#   - a failed run prints exactly one line on stderr (--quiet), naming the offending file;
+#   - a failed run writes no results/*.json and no leaderboard.json;
+#   - nothing is written outside --out (the case folder holds only gt/, pred/, out/, stderr.txt).
+set -uo pipefail
+if [ $# -ne 3 ]; then
+  echo "usage: bad_inputs.sh SSME_EVAL SSME_SYNTH WORK_DIR" >&2
+  exit 2
+fi
+EVAL=$1 SYNTH=$2 WORK=$3
+rm -rf "$WORK"
+mkdir -p "$WORK"
+failures=0 cases=0
+
+timeout 600 "$SYNTH" --size tiny --out "$WORK/synth" 2>"$WORK/synth.err" || {
+  cat "$WORK/synth.err" >&2
+  exit 1
+}
+mkdir -p "$WORK/base/pred"
+mv "$WORK/synth/gt" "$WORK/base/gt"
+mv "$WORK/synth/pred/flowface_like" "$WORK/base/pred/flowface_like"
+rm -rf "$WORK/synth"
+BASE="$WORK/base"
+# Names in the base tree (first in sort order).
+SUBJECT=$(cd "$BASE/gt" && ls -d */ | head -1 | tr -d /)
+SEGMENT=$(cd "$BASE/gt/$SUBJECT/tracked_mesh" && ls | head -1)
+BIN=$(cd "$BASE/gt/$SUBJECT/tracked_mesh/$SEGMENT" && ls *.bin | head -1)
+SEQ=$(cd "$BASE/pred/flowface_like" && ls -d */ | head -1 | tr -d /)
+OBJ=$(cd "$BASE/pred/flowface_like/$SEQ/meshes" && ls *.obj | head -1)
+FRAME=${OBJ%.obj}
+
+# new_case NAME: a fresh copy of the base tree; sets C (case folder), G (GT), M (method folder),
+# GBIN (a GT .bin frame), POBJ (a predicted .obj frame).
+new_case() {
+  C="$WORK/cases/$1"
+  rm -rf "$C"
+  mkdir -p "$C"
+  cp -r "$BASE/gt" "$BASE/pred" "$C/"
+  G="$C/gt" M="$C/pred/flowface_like"
+  GBIN="$G/$SUBJECT/tracked_mesh/$SEGMENT/$BIN"
+  POBJ="$M/$SEQ/meshes/$OBJ"
+}
+
+fail() {
+  echo "FAIL [$CASE] $*" >&2
+  failures=$((failures + 1))
+}
+
+# expect CODE PATTERN [ssme_eval args...]: runs ssme_eval on the current case and checks it.
+# PATTERN (grep -F) must appear in the one-line message of a failed run (the offending file).
+expect() {
+  local code=$1 pattern=$2
+  shift 2
+  cases=$((cases + 1))
+  local start=$SECONDS
+  # Few windows, a coarse grid and CD on every 4th frame: the cases test input handling, and the
+  # suite also runs under ASan in CI.
+  timeout 60 "$EVAL" --quiet --gt "$G" --pred "$C/pred" --out "$C/out" --windows 3 --stride 2 \
+    --cd-every 4 "$@" 2>"$C/stderr.txt"
+  local rc=$?
+  local took=$((SECONDS - start))
+  local message
+  message=$(cat "$C/stderr.txt")
+  if [ $rc -eq 124 ]; then
+    fail "hang: no exit within 60 s"
+  elif [ $rc -ge 128 ]; then
+    fail "crash: exit $rc (signal $((rc - 128))): $message"
+  elif [ $rc -ne "$code" ]; then
+    fail "exit $rc, expected $code: $message"
+  fi
+  if [ $rc -ne 0 ]; then
+    [ "$(wc -l <"$C/stderr.txt")" -eq 1 ] || fail "expected a one-line message, got: $message"
+    grep -qF -- "$pattern" "$C/stderr.txt" || fail "message does not name '$pattern': $message"
+    if ls "$C/out/results/"*.json >/dev/null 2>&1 || [ -e "$C/out/leaderboard.json" ]; then
+      fail "a failed run wrote results/*.json or leaderboard.json"
+    fi
+  elif ! ls "$C/out/results/"*.json >/dev/null 2>&1 || [ ! -s "$C/out/leaderboard.json" ]; then
+    fail "a successful run wrote no results/*.json or leaderboard.json"
+  fi
+  local stray
+  stray=$(cd "$C" && ls -A | grep -vxE 'gt|pred|out|stderr.txt')
+  [ -z "$stray" ] || fail "files written outside --out: $stray"
+  [ ! -e "$WORK/x" ] && [ ! -e "$WORK/cases/x" ] || fail "files written outside --out: x"
+  printf '%-4s [%s] exit %d in %d s: %s\n' "$([ "$failures" -eq "$FAILS_BEFORE" ] && echo ok ||
+    echo FAIL)" "$CASE" "$rc" "$took" "$(head -c 300 "$C/stderr.txt")" >&2
+}
+
+begin() {
+  CASE=$1
+  FAILS_BEFORE=$failures
+  new_case "$1"
+}
+
+# One-line JSON (the generator writes indented JSON) so sed can edit values.
+flatten_json() { tr -d '\n' <"$1" >"$1.tmp" && mv "$1.tmp" "$1"; }
+
+begin valid_base
+expect 0 ""
+
+# ---- Meshes ----
+begin truncated_obj
+head -c $(($(stat -c %s "$POBJ") / 2)) "$BASE/pred/flowface_like/$SEQ/meshes/$OBJ" >"$POBJ"
+expect 3 "$OBJ"
+
+begin truncated_gt_bin
+head -c 1000 "$BASE/gt/$SUBJECT/tracked_mesh/$SEGMENT/$BIN" >"$GBIN"
+expect 3 "$BIN"
+
+begin nan_vertex
+sed -i '0,/^v /s/^v [^ ]*/v nan/' "$POBJ"
+expect 3 "$OBJ"
+
+begin nan_gt_vertex
+printf '\x00\x00\xc0\x7f' | dd of="$GBIN" bs=1 seek=12 conv=notrunc status=none
+expect 3 "$BIN"
+
+begin face_index_out_of_range
+echo "f 1 2 999999" >>"$POBJ"
+expect 3 "$OBJ"
+
+begin vertex_count_not_topology
+echo "v 0 0 0" >>"$POBJ"
+expect 3 "$OBJ"
+
+# ---- Cameras ----
+begin krt_missing_line
+sed -i 3d "$G/$SUBJECT/KRT"
+expect 3 "$SUBJECT/KRT"
+
+begin camera_not_in_krt
+flatten_json "$G/benchmark.json"
+sed -i -E 's/"camera": *"[^"]*"/"camera": "no_such_camera"/' "$G/benchmark.json"
+expect 3 "$SUBJECT/KRT"
+
+# Every camera 1 km in front of the world origin looking the other way: the GT is behind it, no
+# pixel sees it. GT not visible at all is invalid input (3), not a row of nulls.
+begin camera_behind_mesh
+awk 'NR % 9 == 8 { $4 = -1000000 } { print }' "$BASE/gt/$SUBJECT/KRT" >"$G/$SUBJECT/KRT"
+expect 3 "benchmark.json"
+
+begin cameras_json_missing
+rm "$M/$SEQ/cameras.json"
+expect 3 "cameras.json"
+
+# ---- Frames ----
+begin empty_sequence
+flatten_json "$G/benchmark.json"
+sed -i -E 's/"frames": *\[[^]]*\]/"frames": []/' "$G/benchmark.json"
+expect 3 "benchmark.json"
+
+begin empty_segment_folder
+flatten_json "$G/benchmark.json"
+sed -i -E 's/, *"frames": *\[[^]]*\]//g; s/"frames": *\[[^]]*\] *,//g' "$G/benchmark.json"
+rm -f "$G/$SUBJECT/frame_list.txt" "$G/$SUBJECT/tracked_mesh/$SEGMENT/"*
+expect 3 "$SEGMENT"
+
+# A GT frame without a predicted mesh: listed in the results, not an error; --strict: error.
+begin gt_frame_not_in_prediction
+rm "$POBJ"
+expect 0 ""
+grep -q "\"$FRAME\"" "$C/out/results/flowface_like.json" ||
+  fail "missing frame $FRAME is not listed in results/flowface_like.json"
+begin gt_frame_not_in_prediction_strict
+rm "$POBJ"
+expect 3 "$FRAME" --strict
+
+# A predicted mesh for no GT frame: listed as unmatched, not an error.
+begin prediction_frame_not_in_gt
+cp "$POBJ" "$M/$SEQ/meshes/987654.obj"
+expect 0 ""
+grep -q "987654.obj" "$C/out/results/flowface_like.json" ||
+  fail "unmatched 987654.obj is not listed in results/flowface_like.json"
+
+# ---- Names ----
+begin two_methods_same_name
+cp -r "$M" "$C/pred/flowface_copy"
+expect 3 "method.json"
+
+begin non_utf8_method_name
+sed -i -E 's/"name": *"[^"]*"/"name": "bad\xff\xfename"/' "$M/method.json"
+expect 3 "method.json"
+
+begin non_utf8_sequence_id
+flatten_json "$G/benchmark.json"
+sed -i -E '0,/"id": *"[^"]*"/s//"id": "seq\xc3\x28"/' "$G/benchmark.json"
+expect 3 "benchmark.json"
+
+# The folder name is the entry id in results/ and the cache: it must be UTF-8.
+begin non_utf8_method_folder
+mv "$M" "$C/pred/$(printf 'method\xff')"
+expect 3 "the method folder name cannot be used as a file name (it is not valid UTF-8)"
+
+# A stray prediction file with a non-UTF-8 name is unmatched (not an error) and listed in the
+# results with U+FFFD replacements, which must stay valid UTF-8 JSON.
+begin non_utf8_prediction_file
+cp "$POBJ" "$M/$SEQ/meshes/$(printf 'x\xff\xfe').obj"
+expect 0 ""
+grep -q "meshes/x.*\.obj" "$C/out/results/flowface_like.json" ||
+  fail "the unmatched non-UTF-8 file is not listed in results/flowface_like.json"
+iconv -f UTF-8 -t UTF-8 "$C/out/results/flowface_like.json" >/dev/null 2>&1 ||
+  fail "results/flowface_like.json is not valid UTF-8"
+
+begin long_method_name
+sed -i -E "s/\"name\": *\"[^\"]*\"/\"name\": \"$(printf 'n%.0s' $(seq 300))\"/" "$M/method.json"
+expect 3 "method.json"
+
+begin long_sequence_id
+flatten_json "$G/benchmark.json"
+sed -i -E "0,/\"id\": *\"[^\"]*\"/s//\"id\": \"$(printf 's%.0s' $(seq 300))\"/" "$G/benchmark.json"
+expect 3 "benchmark.json"
+
+# A 250-byte folder name is a valid directory name, but results/<name>.json would exceed NAME_MAX:
+# refused up front like any name longer than 128 bytes.
+begin long_method_folder
+LONG=$(printf 'm%.0s' $(seq 250))
+mv "$M" "$C/pred/$LONG"
+expect 3 "the method folder name cannot be used as a file name (it is 250 bytes long"
+
+begin dotdot_sequence_id
+flatten_json "$G/benchmark.json"
+sed -i -E '0,/"id": *"[^"]*"/s//"id": "..\/..\/x"/' "$G/benchmark.json"
+expect 3 "benchmark.json"
+
+begin dotdot_method_name
+sed -i -E 's/"name": *"[^"]*"/"name": "..\/..\/x"/' "$M/method.json"
+expect 3 "method.json"
+
+# The literal <script>alert(1)</script> contains '/', so it is refused like any path-like name.
+begin script_method_name
+sed -i -E 's/"name": *"[^"]*"/"name": "<script>alert(1)<\/script>"/' "$M/method.json"
+expect 3 "method.json"
+
+# Markup that is a valid name must come out escaped in the HTML report.
+begin html_escaping
+sed -i -E 's/"name": *"[^"]*"/"name": "<img src=x onerror=alert(1)>"/' "$M/method.json"
+flatten_json "$G/benchmark.json"
+sed -i -E 's/"name": *"[^"]*"/"name": "<script>alert(1)<\/script>"/' "$G/benchmark.json"
+expect 0 ""
+if [ -f "$C/out/report.html" ]; then
+  grep -qF '<img src=x' "$C/out/report.html" && fail "report.html contains the raw <img> method name"
+  grep -qF '<script>alert(1)' "$C/out/report.html" && fail "report.html contains the raw <script>"
+  grep -qF '&lt;img src=x onerror=alert(1)&gt;' "$C/out/report.html" ||
+    fail "report.html does not show the escaped method name"
+  grep -qF '&lt;script&gt;alert(1)&lt;/script&gt;' "$C/out/report.html" ||
+    fail "report.html does not show the escaped benchmark name"
+else
+  fail "no report.html written"
+fi
+
+# ---- File system ----
+begin symlink_loop_gt_mesh
+rm "$GBIN"
+ln -s "$BIN" "$GBIN"
+expect 3 "$BIN"
+
+begin symlink_loop_prediction_mesh
+rm "$POBJ"
+ln -s "$OBJ" "$POBJ"
+expect 3 "$OBJ"
+
+begin symlink_loop_subject
+mv "$G/$SUBJECT" "$G/$SUBJECT.real"
+ln -s "$SUBJECT" "$G/$SUBJECT"
+expect 3 "$SUBJECT"
+
+begin sparse_2g_gt_bin
+rm "$GBIN"
+truncate -s 2G "$GBIN"
+expect 3 "$BIN"
+
+begin sparse_2g_prediction_obj
+rm "$POBJ"
+truncate -s 2G "$POBJ"
+expect 3 "$OBJ"
+
+begin sparse_2g_krt
+truncate -s 2G "$G/$SUBJECT/KRT"
+expect 3 "KRT"
+
+begin sparse_2g_benchmark_json
+truncate -s 2G "$G/benchmark.json"
+expect 3 "benchmark.json"
+
+echo "bad_inputs: $cases cases, $failures failures" >&2
+[ $failures -eq 0 ]
