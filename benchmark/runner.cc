@@ -237,8 +237,11 @@ RunPlan PlanRun(const RunOptions& options) {
     }
   }
   if (!strict_problems.empty()) {
-    std::string message = "--strict: predicted frames are missing:";
-    for (const std::string& problem : strict_problems) message += "\n  " + problem;
+    // One line (issue 8): scripts read the message as the last line of stderr.
+    std::string message = "--strict: predicted frames are missing: ";
+    for (size_t i = 0; i < strict_problems.size(); ++i) {
+      message += (i ? "; " : "") + strict_problems[i];
+    }
     throw InputError(message);
   }
   return plan;
@@ -316,6 +319,18 @@ SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int th
     if (static_cast<size_t>(frame) < num_frames) ssme_options.error_map_frames.push_back(frame);
   }
   const SsmeSequenceResult ssme = ComputeSsme(input, ssme_options);
+  // A GT that no sample pixel sees in any frame (camera behind the mesh or looking away) leaves
+  // nothing to measure: invalid input (issue 8, docs/reliability.md), not a row of nulls.
+  uint64_t gt_pixels = 0;
+  for (const SsmeRegionResult& region : ssme.regions) gt_pixels += region.gt_pixels;
+  if (gt_pixels == 0) {
+    throw InputError(fmt::format(
+        "{}: sequence \"{}\": the GT mesh covers no sample pixel of camera \"{}\" in any of its {} "
+        "frames (camera behind the mesh or looking away? check {}/KRT)",
+        (fs::path(plan.gt.dir) / "benchmark.json").string(), sequence.spec.id,
+        sequence.spec.camera, num_frames,
+        (fs::path(plan.gt.dir) / sequence.spec.subject).string()));
+  }
 
   SequenceResult result;
   result.id = sequence.spec.id;
