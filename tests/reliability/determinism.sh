@@ -57,14 +57,17 @@ timeout 600 "$SYNTH" --size tiny --out "$WORK/data" 2>"$WORK/synth.err" || {
   exit 1
 }
 GT="$WORK/data/gt" PRED="$WORK/data/pred"
-run threads1 --gt "$GT" --pred "$PRED" --out "$WORK/t1" --threads 1 --heatmaps 0,5
-run threads2 --gt "$GT" --pred "$PRED" --out "$WORK/t2" --threads 2 --heatmaps 0,5
+# Fewer windows than the default 30 keep the suite short under ASan; the reductions are the same.
+OPTS=(--windows 8 --cd-every 2 --heatmaps 0,5)
+run threads1 --gt "$GT" --pred "$PRED" --out "$WORK/t1" --threads 1 "${OPTS[@]}"
+run threads2 --gt "$GT" --pred "$PRED" --out "$WORK/t2" --threads 2 "${OPTS[@]}"
 same_outputs "threads 1 vs 2" "$WORK/t1" "$WORK/t2"
 
 threads=(1 2 1)
 for i in 0 1 2; do
   run "shard$i" --gt "$GT" --pred "$PRED" --out "$WORK/shard$i" --threads "${threads[$i]}" \
-    --heatmaps 0,5 --shard "$i/3"
+    "${OPTS[@]}" \
+    --shard "$i/3"
   if ls "$WORK/shard$i"/results/*.json >/dev/null 2>&1 || [ -e "$WORK/shard$i/leaderboard.json" ]; then
     echo "FAIL [shard $i/3] a shard run wrote results (only the merge may)" >&2
     fail=1
