@@ -174,6 +174,7 @@ ordered_json SequenceToJson(const SequenceResult& sequence,
   json["frames"] = sequence.num_frames;
   json["missing_frames"] = sequence.missing_frames;
   json["unmatched_files"] = sequence.unmatched_files;
+  json["warnings"] = sequence.warnings;
   ordered_json regions = ordered_json::object();
   for (size_t r = 0; r < sequence.regions.size(); ++r) {
     if (r >= region_names.size() || sequence.regions[r].name != region_names[r]) {
@@ -224,6 +225,7 @@ SequenceResult SequenceFromJson(const ordered_json& json, const std::string& whe
   sequence.num_frames = static_cast<int>(GetInteger(json, "frames", where));
   sequence.missing_frames = GetStrings(json, "missing_frames", where);
   sequence.unmatched_files = GetStrings(json, "unmatched_files", where);
+  if (json.contains("warnings")) sequence.warnings = GetStrings(json, "warnings", where);
   const ordered_json& regions = Field(json, "regions", where);
   if (!regions.is_object()) throw InputError(fmt::format("{}.regions: expected an object", where));
   for (auto it = regions.begin(); it != regions.end(); ++it) {

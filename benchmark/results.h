@@ -60,6 +60,7 @@ struct SequenceResult {
   int num_frames = 0;
   std::vector<std::string> missing_frames;   // GT frame names without a predicted mesh
   std::vector<std::string> unmatched_files;  // predicted mesh files matching no GT frame
+  std::vector<std::string> warnings;         // adapter sanity-check warnings (docs/adapters.md)
   std::vector<RegionResult> regions;         // in the order of EntryResult::region_names
   std::vector<CdFrameRecord> cd_frames;
   std::vector<ErrorMapImage> error_maps;

@@ -171,18 +171,23 @@ RunPlan PlanRun(const RunOptions& options) {
     }
   }
 
-  std::map<std::string, std::string> folder_of_name;
+  // A method may come as two folders of one name, one per category (the paper's Table 2 shows
+  // "Ours" in both blocks); two entries of one name in one category would be ambiguous rows.
+  std::map<std::pair<std::string, std::string>, std::string> folder_of_name;
   std::map<std::string, size_t> entry_of_id;
   for (const std::string& folder : FindMethodFolders(options.pred_dir, &plan.ignored_folders)) {
     std::vector<MethodEntry> entries = LoadMethod(folder);
     if (entries.empty()) continue;
-    const std::string name = entries.front().spec.name;
-    auto [it, inserted] = folder_of_name.emplace(name, folder);
-    if (!inserted) {
-      throw InputError(fmt::format(
-          "{}/method.json and {}/method.json both have the name \"{}\"; method names identify "
-          "leaderboard rows and must be unique",
-          it->second, folder, name));
+    for (const MethodEntry& entry : entries) {
+      const std::string& name = entry.spec.name;
+      auto [it, inserted] =
+          folder_of_name.emplace(std::make_pair(name, entry.spec.category), folder);
+      if (!inserted) {
+        throw InputError(fmt::format(
+            "{}/method.json and {}/method.json both have the name \"{}\" in category \"{}\"; a "
+            "method name identifies one leaderboard row per category and must be unique there",
+            it->second, folder, name, entry.spec.category));
+      }
     }
     for (MethodEntry& entry : entries) {
       CheckFileName(entry.id, "method entry id");
@@ -219,12 +224,14 @@ RunPlan PlanRun(const RunOptions& options) {
       pair.entry = e;
       pair.sequence = s;
       const GtSequence& sequence = plan.gt.sequences[s];
-      const PredictionSequence prediction = OpenPrediction(plan.entries[e], plan.gt, s);
+      const PredictionSequence prediction =
+          OpenPrediction(plan.entries[e], plan.gt, s, plan.config.strict);
       pair.num_frames = sequence.spec.frames.size();
       for (size_t t : prediction.missing_frames) {
         pair.missing_frames.push_back(sequence.spec.frames.at(t));
       }
       pair.unmatched_files = prediction.unmatched_files;
+      pair.warnings = prediction.warnings;
       pair.key = ComputePairKey(plan.gt, s, plan.entries[e], plan.methods[e], plan.config);
       pair.in_shard =
           (plan.pairs.size() % options.shard_count) == static_cast<size_t>(options.shard_index);
@@ -280,6 +287,7 @@ void PrintPlan(const RunPlan& plan, std::ostream& out) {
                            JoinNames(pair.unmatched_files, 5));
       }
       out << "\n";
+      for (const std::string& warning : pair.warnings) out << "      warning: " << warning << "\n";
       missing_total += pair.missing_frames.size();
       unmatched_total += pair.unmatched_files.size();
     }
@@ -298,7 +306,8 @@ SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int th
   const MethodInfo& method = plan.methods.at(pair.entry);
   const GtSequence& sequence = plan.gt.sequences.at(pair.sequence);
   const EvalConfig& config = plan.config;
-  const PredictionSequence prediction = OpenPrediction(entry, plan.gt, pair.sequence);
+  const PredictionSequence prediction =
+      OpenPrediction(entry, plan.gt, pair.sequence, plan.config.strict);
   const size_t num_frames = sequence.source->NumFrames();
 
   SsmeInput input;
@@ -327,9 +336,8 @@ SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int th
     throw InputError(fmt::format(
         "{}: sequence \"{}\": the GT mesh covers no sample pixel of camera \"{}\" in any of its {} "
         "frames (camera behind the mesh or looking away? check {}/KRT)",
-        (fs::path(plan.gt.dir) / "benchmark.json").string(), sequence.spec.id,
-        sequence.spec.camera, num_frames,
-        (fs::path(plan.gt.dir) / sequence.spec.subject).string()));
+        (fs::path(plan.gt.dir) / "benchmark.json").string(), sequence.spec.id, sequence.spec.camera,
+        num_frames, (fs::path(plan.gt.dir) / sequence.spec.subject).string()));
   }
 
   SequenceResult result;
@@ -339,6 +347,7 @@ SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int th
     result.missing_frames.push_back(sequence.spec.frames.at(t));
   }
   result.unmatched_files = prediction.unmatched_files;
+  result.warnings = prediction.warnings;
   for (size_t r = 0; r < plan.region_names.size(); ++r) {
     const SsmeRegionResult& in = ssme.regions.at(r);
     RegionResult out;

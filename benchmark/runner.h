@@ -39,6 +39,7 @@ struct PlannedPair {
   size_t num_frames = 0;
   std::vector<std::string> missing_frames;
   std::vector<std::string> unmatched_files;
+  std::vector<std::string> warnings;  // adapter sanity checks in "warn" mode
   bool in_shard = true;
 };
 
