@@ -291,6 +291,25 @@ void WriteText(const std::string& path, const std::string& text) {
 
 }  // namespace
 
+std::string UnsafeDisplayNameReason(std::string_view name) {
+  // A display name may hold '/' ("<script>alert(1)</script>", "DECA / coarse"): it never becomes
+  // a path. A path-like "../x" is still refused, so no later use can leave --out with it.
+  std::string as_file(name);
+  for (char& c : as_file) {
+    if (c == '/' || c == '\\') c = '_';
+  }
+  if (as_file.empty() || as_file.front() == '.') as_file.insert(0, "x");
+  if (std::string reason = UnsafeFileNameReason(as_file); !reason.empty()) return reason;
+  size_t begin = 0;
+  while (begin <= name.size()) {
+    const size_t end = std::min(name.find_first_of("/\\", begin), name.size());
+    if (name.substr(begin, end - begin) == "..") return "it contains a '..' path component";
+    begin = end + 1;
+  }
+  if (name.front() == '/' || name.front() == '\\') return "it starts with a path separator";
+  return "";
+}
+
 std::string UnsafeFileNameReason(std::string_view name) {
   if (name.empty()) return "it is empty";
   if (name.size() > kMaxSafeNameBytes) {
@@ -408,7 +427,10 @@ MethodSpec ReadMethodJson(const std::string& path) {
   const Where w(path, "");
   RequireObject(root, w);
   MethodSpec spec;
-  spec.name = GetSafeName(Require(root, "name", w), w.Key("name"), "method name");
+  spec.name = GetString(Require(root, "name", w), w.Key("name"), false);
+  if (const std::string reason = UnsafeDisplayNameReason(spec.name); !reason.empty()) {
+    w.Key("name").Fail("method name cannot be used ({})", reason);
+  }
   spec.adapter = GetString(Require(root, "adapter", w), w.Key("adapter"));
   spec.topology = GetString(Require(root, "topology", w), w.Key("topology"));
   spec.category = GetString(Require(root, "category", w), w.Key("category"));

@@ -59,6 +59,9 @@ struct CamerasFile {
 // a control character (< 0x20 or 0x7f), or bytes that are not UTF-8 (names go into JSON outputs).
 inline constexpr size_t kMaxSafeNameBytes = 128;
 std::string UnsafeFileNameReason(std::string_view name);
+// Why `name` cannot be a display name (a method name), or "" if it can: the file-name rules with
+// '/' and '\\' allowed, except a ".." path component or a leading separator.
+std::string UnsafeDisplayNameReason(std::string_view name);
 
 // Limit (issue 8.5): a sequence of more frames (benchmark.json "frames", frame_list.txt lines of
 // one segment, mesh files of one segment, cameras.json "frames") is refused before it is stored.

@@ -137,10 +137,18 @@ TEST_CASE("ReadMethodJson", "[json]") {
                               "category": "video"})");
   CHECK_INPUT_ERROR(ReadMethodJson(f),
                     f + ": category: 'video' is not one of \"single-image\", \"sequence\"");
+  // Method names are display names: '/' is fine, a ".." path component is not.
   dir.Write("method.json",
-            R"({"name": "a/b", "adapter": "x", "topology": "t", "category": "sequence"})");
+            R"({"name": "<script>alert(1)</script>", "adapter": "x", "topology": "t",
+                "category": "sequence"})");
+  CHECK(ReadMethodJson(f).name == "<script>alert(1)</script>");
+  dir.Write("method.json",
+            R"({"name": "../../x", "adapter": "x", "topology": "t", "category": "sequence"})");
   CHECK_INPUT_ERROR(ReadMethodJson(f),
-                    f + ": name: method name 'a/b' cannot be used as a file name");
+                    f + ": name: method name cannot be used (it contains a '..' path component)");
+  CHECK(UnsafeDisplayNameReason("/etc") == "it starts with a path separator");
+  CHECK(UnsafeDisplayNameReason("DECA / coarse").empty());
+  CHECK(UnsafeDisplayNameReason("a\x01b") == "it contains a control character");
   dir.Write("method.json", R"({"name": "a", "topology": "t", "category": "sequence"})");
   CHECK_INPUT_ERROR(ReadMethodJson(f), f + ": adapter: missing");
 }

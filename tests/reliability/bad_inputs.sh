@@ -230,10 +230,18 @@ begin dotdot_method_name
 sed -i -E 's/"name": *"[^"]*"/"name": "..\/..\/x"/' "$M/method.json"
 expect 3 "method.json"
 
-# The literal <script>alert(1)</script> contains '/', so it is refused like any path-like name.
+# A method name is a display name: <script>alert(1)</script> is accepted and must come out
+# escaped in the HTML report.
 begin script_method_name
 sed -i -E 's/"name": *"[^"]*"/"name": "<script>alert(1)<\/script>"/' "$M/method.json"
-expect 3 "method.json"
+expect 0 ""
+if [ -f "$C/out/report.html" ]; then
+  grep -qF '<script>alert(1)' "$C/out/report.html" && fail "report.html contains the raw <script>"
+  grep -qF '&lt;script&gt;alert(1)&lt;/script&gt;' "$C/out/report.html" ||
+    fail "report.html does not show the escaped method name"
+else
+  fail "no report.html written"
+fi
 
 # Markup that is a valid name must come out escaped in the HTML report.
 begin html_escaping
