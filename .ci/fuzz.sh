@@ -21,6 +21,18 @@ ARTIFACTS=${SSME_FUZZ_ARTIFACTS:-$BUILD/artifacts}
 JOBS=${SSME_FUZZ_JOBS:-$(nproc)}
 
 if [ "${SSME_FUZZ_NO_BUILD:-0}" != 1 ]; then
+  # clang and its libFuzzer/sanitizer runtimes (Debian 12: clang-14, libclang-rt-14-dev).
+  missing=()
+  for p in clang libclang-rt-14-dev; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+  done
+  if [ ${#missing[@]} -gt 0 ]; then
+    if [ "$(id -u)" -ne 0 ]; then
+      echo "fuzz.sh: install ${missing[*]} (apt-get install -y --no-install-recommends ${missing[*]})" >&2
+      exit 1
+    fi
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  fi
   cmake --preset fuzz -G Ninja >/dev/null
   cmake --build "$BUILD" -j "$JOBS" --target "${TARGETS[@]}"
 fi
