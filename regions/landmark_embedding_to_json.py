@@ -5,7 +5,10 @@
         -o flame.json [--into flame.json] [--num-vertices 5023] [--name flame]
 
 landmark_embedding.npy (DECA's data/) is a pickled dict saved with numpy; numpy is required to read
-it (the script stops with a clear message without it). Its "full_lmk_faces_idx" (1 x 68) indexes
+it (the script stops with a clear message without it). DECA's copy also holds torch tensors
+("dynamic_lmk_faces_idx", "dynamic_lmk_bary_coords": DECA's FLAME.py calls .long() on them), so a
+plain numpy.load needs torch; without torch those entries are read as placeholders (they are not
+used here) and only the numpy arrays are kept. Its "full_lmk_faces_idx" (1 x 68) indexes
 FLAME's triangle list and "full_lmk_bary_coords" (1 x 68 x 3) gives the barycentric weights of the
 68 iBUG landmarks. The triangle list is read from an OBJ with FLAME's face order (DECA's
 data/head_template.obj; FLAME's generic_model.pkl needs chumpy, so it is not read here) or from the
@@ -18,9 +21,52 @@ NoW's seven keypoints in SPEC 3.1 order are the 0-based iBUG indices
 """
 import argparse
 import json
+import pickle
 import sys
 
 NOW_IBUG = [36, 39, 42, 45, 33, 48, 54]
+
+
+class _Placeholder:
+    """Stands in for an object whose module (torch) is not installed."""
+
+    def __init__(self, *args, **kwargs):
+        pass
+
+    def __setstate__(self, state):
+        pass
+
+    def __call__(self, *args, **kwargs):
+        return _Placeholder()
+
+
+class _TorchTolerantUnpickler(pickle.Unpickler):
+    def find_class(self, module, name):
+        if module == "torch" or module.startswith("torch."):
+            return _Placeholder
+        return super().find_class(module, name)
+
+    def persistent_load(self, pid):
+        return _Placeholder()
+
+
+def load_embedding(numpy, path):
+    """The dict of landmark_embedding.npy, with torch tensors as placeholders if torch is absent."""
+    try:
+        return numpy.load(path, allow_pickle=True, encoding="latin1")[()]
+    except ModuleNotFoundError as e:
+        if not (e.name or "").startswith("torch"):
+            raise
+    # The .npy layout: magic, header, then (object arrays) one pickle stream.
+    with open(path, "rb") as f:
+        version = numpy.lib.format.read_magic(f)
+        if version == (1, 0):
+            _, _, dtype = numpy.lib.format.read_array_header_1_0(f)
+        else:
+            _, _, dtype = numpy.lib.format.read_array_header_2_0(f)
+        if not dtype.hasobject:
+            raise ValueError("not a pickled object array")
+        return _TorchTolerantUnpickler(f, encoding="latin1").load()[()]
 
 
 def read_faces(path):
@@ -58,9 +104,11 @@ def main():
         sys.exit("error: numpy is required to read landmark_embedding.npy (a pickled dict of numpy "
                  "arrays); install python3-numpy")
     try:
-        embedding = numpy.load(args.embedding, allow_pickle=True, encoding="latin1")[()]
+        embedding = load_embedding(numpy, args.embedding)
     except Exception as e:
         sys.exit(f"error: {args.embedding}: cannot read: {e}")
+    if not isinstance(embedding, dict):
+        sys.exit(f"error: {args.embedding}: expected a pickled dict, found {type(embedding).__name__}")
     for key in ("full_lmk_faces_idx", "full_lmk_bary_coords"):
         if key not in embedding:
             sys.exit(f"error: {args.embedding}: missing {key!r} (keys: {sorted(embedding)})")
@@ -79,11 +127,12 @@ def main():
         if max(triangle) >= args.num_vertices:
             sys.exit(f"error: {args.faces}: vertex {max(triangle)} >= {args.num_vertices}")
         w = [float(x) for x in bary[ibug]]
-        if abs(sum(w) - 1) > 1e-6:
-            # DECA's weights sum to 1 up to float32 rounding; renormalise that, reject more.
-            if abs(sum(w) - 1) > 1e-3:
-                sys.exit(f"error: landmark {ibug}: barycentric weights sum to {sum(w)}")
-            w = [x / sum(w) for x in w]
+        # DECA's float32 weights sum to 1 only up to rounding: renormalise them in double
+        # precision (so the descriptor's weights sum to 1), reject anything further off.
+        if not abs(sum(w) - 1) <= 1e-3 or min(w) < -1e-6:
+            sys.exit(f"error: {args.embedding}: landmark {ibug}: barycentric weights {w} (sum "
+                     f"{sum(w)}) are not a point of the triangle")
+        w = [x / sum(w) for x in w]
         keypoints.append({"triangle": triangle, "bary": w})
     if args.into:
         with open(args.into) as f:
