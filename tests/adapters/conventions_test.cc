@@ -4,8 +4,10 @@
 // that cannot be detected are measured through the metrics in equivalence_test.cc.
 
 #include <catch2/catch.hpp>
+#include <fstream>
 #include <regex>
 
+#include "adapters/adapter_common.h"
 #include "adapters/prediction.h"
 #include "adapters/prediction_fixture.h"
 #include "core/error.h"
@@ -283,6 +285,34 @@ TEST_CASE("perspective and screen mistakes") {
     REQUIRE_THROWS_WITH(Open(fx, dir), Catch::Contains("000000.obj") &&
                                            Catch::Contains("frame 000000") &&
                                            Catch::Contains("original-image pixels"));
+  }
+}
+
+TEST_CASE("EMOCA's scaling_factor: options.prescale vs a tform composed with the exact resize") {
+  // EMOCA's TestData rescales the image by scaling_factor (0.25 in its demo) with skimage, whose
+  // pixel-centre resize maps p' = (p + 0.5) f - 0.5. SPEC 5's prescale divides by f instead, so
+  // the two differ by (0.5 / f - 0.5) px (1.5 px for f = 0.25, in x and y). The export recipe in
+  // docs/adapters.md composes tform with the exact resize (tform A, prescale 1).
+  const double f = 0.25;
+  const Eigen::Matrix3d tform = Fixture::CropTform(f);
+  Eigen::Matrix3d resize = Eigen::Matrix3d::Identity();
+  resize(0, 0) = resize(1, 1) = f;
+  resize(0, 2) = resize(1, 2) = 0.5 * f - 0.5;
+  const OrthographicCamera spec = adapter_internal::OrthoCropCamera(8, 0.01, -0.02, tform, 224, f);
+  const OrthographicCamera exact =
+      adapter_internal::OrthoCropCamera(8, 0.01, -0.02, tform * resize, 224, 1);
+  for (const Eigen::Vector3d& x :
+       {Eigen::Vector3d(0.03, -0.05, 0.01), Eigen::Vector3d(-0.08, 0.06, -0.02)}) {
+    const Eigen::Vector3d a = spec.ToView(x), b = exact.ToView(x);
+    CHECK(b.x() - a.x() == Approx(0.5 / f - 0.5).margin(1e-9));
+    CHECK(b.y() - a.y() == Approx(0.5 / f - 0.5).margin(1e-9));
+    CHECK(b.z() == Approx(a.z()).margin(1e-12));
+    // The exact mapping, written out: crop pixel c -> pre-scaled p' -> original (p' + 0.5) / f -
+    // 0.5.
+    const Eigen::Vector3d c((8 * (x.x() + 0.01) + 1) * 112, (-8 * (x.y() - 0.02) + 1) * 112, 1);
+    const Eigen::Vector3d p = tform.inverse() * c;
+    CHECK(b.x() == Approx((p.x() + 0.5) / f - 0.5).margin(1e-9));
+    CHECK(b.y() == Approx((p.y() + 0.5) / f - 0.5).margin(1e-9));
   }
 }
 
