@@ -5,5 +5,7 @@ ssme_add_module(ssme_metrics
                opencv::core opencv::imgproc opencv::imgcodecs opencv::video)
 # The SSME hot loop (sqrt of sums of squares, selects of masked lanes) only vectorizes without
 # errno handling and trap-preserving control flow. Neither option changes any computed value
-# (no reassociation, no reciprocal approximations).
-set_source_files_properties(ssme.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+# (no reassociation, no reciprocal approximations). -ffp-contract=off: the AVX-512 clone of the
+# kernel would otherwise fuse multiply-adds, and its results would differ from the other clones'.
+set_source_files_properties(ssme.cc PROPERTIES COMPILE_OPTIONS
+                            "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")

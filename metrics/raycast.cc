@@ -233,6 +233,18 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
   RTCScene rtc_scene = static_cast<RTCScene>(scene.handle());
   RayHit* out = hits->data();
   uint64_t rays = 0;
+  // An undistorted pinhole ray's x' depends on the column only and y' on the row only.
+  std::vector<float> column_dx, row_dy;
+  if (pinhole != nullptr && table == nullptr) {
+    column_dx.resize(rect.a1);
+    row_dy.resize(rect.b1);
+    for (int a = rect.a0; a < rect.a1; ++a) {
+      column_dx[a] = static_cast<float>((grid.U(a) - pinhole->cx) / pinhole->fx);
+    }
+    for (int b = rect.b0; b < rect.b1; ++b) {
+      row_dy[b] = static_cast<float>((grid.V(b) - pinhole->cy) / pinhole->fy);
+    }
+  }
 
 #pragma omp parallel num_threads(Threads(num_threads)) reduction(+ : rays)
   {
@@ -276,8 +288,8 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
             dx = d.x();
             dy = d.y();
           } else {
-            dx = static_cast<float>((grid.U(a) - pinhole->cx) / pinhole->fx);
-            dy = static_cast<float>((grid.V(b) - pinhole->cy) / pinhole->fy);
+            dx = column_dx[a];
+            dy = row_dy[b];
           }
           RTCRayHit& r = stream[n];
           r.ray.org_x = ox;

@@ -23,6 +23,12 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 // and their partial sums are reduced in block order: results do not depend on the thread count.
 constexpr int kBlockRows = 8;
 
+// Windows are carried in chunks of kLanes frames (one AVX-512 register of doubles): the ring
+// stores kLanes extra slots so a chunk never needs a scalar tail; lanes past the last window
+// are masked by their zero "present" weight.
+constexpr int kLanes = 8;
+inline int PaddedWindows(int hmax) { return (hmax + kLanes) / kLanes * kLanes; }  // > hmax
+
 enum class ProjKind : uint8_t { kPinhole, kPinholeDistorted, kOrtho, kMixed };
 
 // Same expression as Distortion::Apply (core/camera.cc), inlined for the hot loop.
@@ -35,37 +41,40 @@ inline void Distort(const double* c, double x, double y, double* xd, double* yd)
   *yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
 }
 
-// The last N_H + 1 frames of one mesh, in view space (double, for carrying) and as float view
-// vertices (for the Embree scene of the frame being evaluated). Positions are stored vertex-major
-// over a doubled ring: frame f sits in slots f % S and f % S + S, so the frames t..t+N_H of one
-// vertex are contiguous from slot t % S on (pixel-major carrying reads them in one sweep).
+// The last N_H + 1 frames of one mesh, in view space (double, for carrying; homogeneous pixel
+// coordinates for undistorted pinhole frames) and as float view vertices (for the Embree scene of
+// the frame being evaluated). Positions are stored vertex-major
+// over a doubled ring: frame f sits in slots f % S and f % S + S (and f % S + 2S while that is
+// below the padded stride 2S + kLanes), so the frames t..t+N_H of one vertex, and the padding of
+// their last chunk, are contiguous from slot t % S on (pixel-major carrying reads them in one
+// sweep).
 class MeshRing {
  public:
   MeshRing(const FrameSource& source, int num_slots, const char* what)
-      : source_(source), what_(what), slots_(num_slots) {
+      : source_(source), what_(what), slots_(num_slots), stride_(2 * num_slots + kLanes) {
     const auto& triangles = source.Triangles();
     for (const Triangle& tri : triangles) {
       for (uint32_t i : tri) max_index_ = std::max<int64_t>(max_index_, i);
     }
-    present_.assign(2 * slots_, 0);
-    kind_.assign(2 * slots_, ProjKind::kPinhole);
-    fx_.assign(2 * slots_, 1);
-    fy_.assign(2 * slots_, 1);
-    cx_.assign(2 * slots_, 0);
-    cy_.assign(2 * slots_, 0);
-    dist_.assign(2 * slots_ * 8, 0);
+    present_.assign(stride_, 0);
+    kind_.assign(stride_, ProjKind::kPinhole);
+    fx_.assign(stride_, 1);
+    fy_.assign(stride_, 1);
+    cx_.assign(stride_, 0);
+    cy_.assign(stride_, 0);
+    dist_.assign(stride_ * 8, 0);
     cameras_.resize(slots_);
     view_float_.resize(slots_);
   }
 
   size_t num_vertices() const { return num_vertices_; }
-  int stride() const { return 2 * slots_; }
+  int stride() const { return stride_; }
 
   // Loads frame t into its slot (or marks the slot empty for a missing frame).
   void Load(size_t t) {
     const int slot = static_cast<int>(t % slots_);
     if (!source_.HasFrame(t)) {
-      present_[slot] = present_[slot + slots_] = 0;
+      for (int s = slot; s < stride_; s += slots_) present_[s] = 0;
       return;
     }
     MeshFrame frame = source_.LoadFrame(t);
@@ -79,15 +88,19 @@ class MeshRing {
     }
     if (num_vertices_ == 0) {
       num_vertices_ = frame.vertices.size();
-      positions_.assign(num_vertices_ * 3 * 2 * slots_, 0.0);
+      positions_.assign(num_vertices_ * 3 * stride_, 0.0);
     } else if (frame.vertices.size() != num_vertices_) {
       throw InputError(fmt::format("{} frame {}: {} vertices, but earlier frames have {}", what_,
                                    name, frame.vertices.size(), num_vertices_));
     }
     SetCamera(slot, frame.camera, name);
+    // An undistorted pinhole frame is carried in homogeneous pixel coordinates
+    // (fx x + cx z, fy y + cy z, z): its projection is then one division per coordinate pair.
+    const bool homogeneous = kind_[slot] == ProjKind::kPinhole;
+    const double fx = fx_[slot], fy = fy_[slot], cx = cx_[slot], cy = cy_[slot];
     std::vector<Eigen::Vector3f>& view = view_float_[slot];
     view.resize(num_vertices_);
-    const int stride = 2 * slots_;
+    const int stride = stride_;
     for (size_t i = 0; i < num_vertices_; ++i) {
       const Eigen::Vector3f& x = frame.vertices[i];
       if (!x.allFinite()) {
@@ -99,13 +112,14 @@ class MeshRing {
             fmt::format("{} frame {}: vertex {} is not finite in view space", what_, name, i));
       }
       view[i] = v.cast<float>();
+      const Eigen::Vector3d carried =
+          homogeneous ? Eigen::Vector3d(fx * v.x() + cx * v.z(), fy * v.y() + cy * v.z(), v.z()) : v;
       double* p = &positions_[i * 3 * stride];
       for (int c = 0; c < 3; ++c) {
-        p[c * stride + slot] = v[c];
-        p[c * stride + slot + slots_] = v[c];
+        for (int s = slot; s < stride; s += slots_) p[c * stride + s] = carried[c];
       }
     }
-    present_[slot] = present_[slot + slots_] = 1;
+    for (int s = slot; s < stride_; s += slots_) present_[s] = 1;
   }
 
   bool Present(size_t t) const { return present_[t % slots_] != 0; }
@@ -129,14 +143,14 @@ class MeshRing {
   }
 
   const double* positions(uint32_t vertex) const {
-    return &positions_[static_cast<size_t>(vertex) * 3 * 2 * slots_];
+    return &positions_[static_cast<size_t>(vertex) * 3 * stride_];
   }
   const uint8_t* present() const { return present_.data(); }
   const double* fx() const { return fx_.data(); }
   const double* fy() const { return fy_.data(); }
   const double* cx() const { return cx_.data(); }
   const double* cy() const { return cy_.data(); }
-  const double* dist(int coefficient) const { return &dist_[coefficient * 2 * slots_]; }
+  const double* dist(int coefficient) const { return &dist_[coefficient * stride_]; }
   const ProjKind* kinds() const { return kind_.data(); }
 
  private:
@@ -170,85 +184,80 @@ class MeshRing {
             "{} frame {}: invalid orthographic camera (non-finite or singular)", what_, name));
       }
     }
-    for (int s : {slot, slot + slots_}) {
+    for (int s = slot; s < stride_; s += slots_) {
       kind_[s] = kind;
       fx_[s] = fx;
       fy_[s] = fy;
       cx_[s] = cx;
       cy_[s] = cy;
-      for (int c = 0; c < 8; ++c) dist_[c * 2 * slots_ + s] = dist[c];
+      for (int c = 0; c < 8; ++c) dist_[c * stride_ + s] = dist[c];
     }
   }
 
   const FrameSource& source_;
   const char* what_;
   const int slots_;
+  const int stride_;  // per coordinate: 2 * slots_ + kLanes
   int64_t max_index_ = -1;
   size_t num_vertices_ = 0;
-  std::vector<double> positions_;  // [vertex][coordinate][2 * slots]
+  std::vector<double> positions_;  // [vertex][coordinate][stride_]
   std::vector<uint8_t> present_;
   std::vector<ProjKind> kind_;
   std::vector<double> fx_, fy_, cx_, cy_;
-  std::vector<double> dist_;  // [coefficient][2 * slots]
+  std::vector<double> dist_;  // [coefficient][stride_]
   std::vector<Camera> cameras_;
   std::vector<std::vector<Eigen::Vector3f>> view_float_;
 };
 
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
-// The per-pixel kernel is compiled for AVX2 (4 doubles) and baseline SSE2, chosen at run time:
-// the binary stays portable (no -march=native). No FMA: the arithmetic, and so every result, is
-// the same on both paths.
-#define SSME_KERNEL_CLONES __attribute__((target_clones("avx2", "default")))
+// The per-pixel kernel is compiled for AVX-512 (8 doubles), AVX2 (4) and baseline SSE2 (2),
+// chosen at run time: the binary stays portable (no -march=native). No FMA (-ffp-contract=off,
+// metrics/CMakeLists.txt): the arithmetic, and so every result, is the same on all paths.
+#define SSME_KERNEL_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define SSME_KERNEL_CLONES
 #endif
 #define SSME_ALWAYS_INLINE inline __attribute__((always_inline))
 
-// Carries a hit (triangle, Embree (u, v)) over frames base..base+n of `ring` and projects it:
-// x_h = proj_{C_{t+h}}(sum_k b_k V_{t+h}[tri_k]) for h = 0..n; ok[h] = 1 if it has a projection,
-// else 0 (then x_h is meaningless). The pinhole division is x * (1/z) (one reciprocal for u, v).
+// Carries a hit (triangle, Embree (u, v)) over slots base..base+npad-1 of `ring` and projects it:
+// x_h = proj_{C_{t+h}}(sum_k b_k V_{t+h}[tri_k]) for h = 0..npad-1 (npad a multiple of kLanes);
+// ok[h] = 1 if it has a projection, else 0 (then x_h is meaningless). Undistorted pinhole frames
+// are stored in homogeneous pixel coordinates (MeshRing), so u = x * (1/z), v = y * (1/z): the
+// projection commutes with the barycentric sum there because it is linear before the division. Carrying and projecting are one pass per chunk of kLanes
+// windows, so the carried 3D points never leave registers.
 SSME_ALWAYS_INLINE void CarryAndProject(const MeshRing& ring, const Triangle& tri,
-                                        const RayHit& hit, int base, int n, ProjKind kind,
-                                        double* __restrict xs, double* __restrict ys,
-                                        double* __restrict zs, double* __restrict us,
-                                        double* __restrict vs, double* __restrict ok) {
+                                        const RayHit& hit, int base, int npad, ProjKind kind,
+                                        double* __restrict us, double* __restrict vs,
+                                        double* __restrict ok) {
   const double b1 = hit.u, b2 = hit.v;
   const double b0 = 1.0 - b1 - b2;
   const int stride = ring.stride();
-  const double* p0 = ring.positions(tri[0]) + base;
-  const double* p1 = ring.positions(tri[1]) + base;
-  const double* p2 = ring.positions(tri[2]) + base;
-  {
-    const double* __restrict q0 = p0;
-    const double* __restrict q1 = p1;
-    const double* __restrict q2 = p2;
-    for (int h = 0; h <= n; ++h) xs[h] = b0 * q0[h] + b1 * q1[h] + b2 * q2[h];
-  }
-  {
-    const double* __restrict q0 = p0 + stride;
-    const double* __restrict q1 = p1 + stride;
-    const double* __restrict q2 = p2 + stride;
-    for (int h = 0; h <= n; ++h) ys[h] = b0 * q0[h] + b1 * q1[h] + b2 * q2[h];
-  }
-  {
-    const double* __restrict q0 = p0 + 2 * stride;
-    const double* __restrict q1 = p1 + 2 * stride;
-    const double* __restrict q2 = p2 + 2 * stride;
-    for (int h = 0; h <= n; ++h) zs[h] = b0 * q0[h] + b1 * q1[h] + b2 * q2[h];
-  }
+  const double* __restrict x0 = ring.positions(tri[0]) + base;
+  const double* __restrict x1 = ring.positions(tri[1]) + base;
+  const double* __restrict x2 = ring.positions(tri[2]) + base;
+  const double* __restrict y0 = x0 + stride;
+  const double* __restrict y1 = x1 + stride;
+  const double* __restrict y2 = x2 + stride;
+  const double* __restrict z0 = x0 + 2 * stride;
+  const double* __restrict z1 = x1 + 2 * stride;
+  const double* __restrict z2 = x2 + 2 * stride;
   const double* __restrict fx = ring.fx() + base;
   const double* __restrict fy = ring.fy() + base;
   const double* __restrict cx = ring.cx() + base;
   const double* __restrict cy = ring.cy() + base;
   switch (kind) {
     case ProjKind::kPinhole:
-      for (int h = 0; h <= n; ++h) {
-        // Behind the camera: u, v are garbage (maybe inf) but ok = 0 masks them.
-        const bool front = zs[h] > 0;
-        const double inv = 1.0 / zs[h];
-        us[h] = fx[h] * (xs[h] * inv) + cx[h];
-        vs[h] = fy[h] * (ys[h] * inv) + cy[h];
-        ok[h] = front ? 1.0 : 0.0;
+      for (int c = 0; c < npad; c += kLanes) {
+        for (int h = c; h < c + kLanes; ++h) {
+          const double x = b0 * x0[h] + b1 * x1[h] + b2 * x2[h];
+          const double y = b0 * y0[h] + b1 * y1[h] + b2 * y2[h];
+          const double z = b0 * z0[h] + b1 * z1[h] + b2 * z2[h];
+          // Behind the camera: u, v are garbage (maybe inf) but ok = 0 masks them.
+          const double inv = 1.0 / z;
+          us[h] = x * inv;
+          vs[h] = y * inv;
+          ok[h] = z > 0 ? 1.0 : 0.0;
+        }
       }
       break;
     case ProjKind::kPinholeDistorted: {
@@ -260,70 +269,83 @@ SSME_ALWAYS_INLINE void CarryAndProject(const MeshRing& ring, const Triangle& tr
       const double* __restrict k4 = ring.dist(5) + base;
       const double* __restrict k5 = ring.dist(6) + base;
       const double* __restrict k6 = ring.dist(7) + base;
-      for (int h = 0; h <= n; ++h) {
-        const bool front = zs[h] > 0;
-        const double inv = 1.0 / zs[h];
-        const double x = xs[h] * inv, y = ys[h] * inv;
-        // Distortion::Apply (core/camera.cc), written out so that it vectorizes.
-        const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
-        const double radial =
-            (1 + k1[h] * r2 + k2[h] * r4 + k3[h] * r6) / (1 + k4[h] * r2 + k5[h] * r4 + k6[h] * r6);
-        const double xd = x * radial + 2 * p1c[h] * x * y + p2c[h] * (r2 + 2 * x * x);
-        const double yd = y * radial + p1c[h] * (r2 + 2 * y * y) + 2 * p2c[h] * x * y;
-        us[h] = fx[h] * xd + cx[h];
-        vs[h] = fy[h] * yd + cy[h];
-        ok[h] = front ? 1.0 : 0.0;
+      for (int c = 0; c < npad; c += kLanes) {
+        for (int h = c; h < c + kLanes; ++h) {
+          const double xc = b0 * x0[h] + b1 * x1[h] + b2 * x2[h];
+          const double yc = b0 * y0[h] + b1 * y1[h] + b2 * y2[h];
+          const double z = b0 * z0[h] + b1 * z1[h] + b2 * z2[h];
+          const double inv = 1.0 / z;
+          const double x = xc * inv, y = yc * inv;
+          // Distortion::Apply (core/camera.cc), written out so that it vectorizes.
+          const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+          const double radial = (1 + k1[h] * r2 + k2[h] * r4 + k3[h] * r6) /
+                                (1 + k4[h] * r2 + k5[h] * r4 + k6[h] * r6);
+          const double xd = x * radial + 2 * p1c[h] * x * y + p2c[h] * (r2 + 2 * x * x);
+          const double yd = y * radial + p1c[h] * (r2 + 2 * y * y) + 2 * p2c[h] * x * y;
+          us[h] = fx[h] * xd + cx[h];
+          vs[h] = fy[h] * yd + cy[h];
+          ok[h] = z > 0 ? 1.0 : 0.0;
+        }
       }
       break;
     }
     case ProjKind::kOrtho:
-      for (int h = 0; h <= n; ++h) {
-        ok[h] = 1;
-        us[h] = xs[h];
-        vs[h] = ys[h];
+      for (int c = 0; c < npad; c += kLanes) {
+        for (int h = c; h < c + kLanes; ++h) {
+          ok[h] = 1;
+          us[h] = b0 * x0[h] + b1 * x1[h] + b2 * x2[h];
+          vs[h] = b0 * y0[h] + b1 * y1[h] + b2 * y2[h];
+        }
       }
       break;
     default:  // frames of the window with different camera kinds
-      for (int h = 0; h <= n; ++h) {
+      for (int h = 0; h < npad; ++h) {
         const int s = base + h;
         const ProjKind k = ring.kinds()[s];
+        const double xc = b0 * x0[h] + b1 * x1[h] + b2 * x2[h];
+        const double yc = b0 * y0[h] + b1 * y1[h] + b2 * y2[h];
+        const double z = b0 * z0[h] + b1 * z1[h] + b2 * z2[h];
         if (!ring.present()[s]) {
           ok[h] = 0;
           us[h] = vs[h] = 0;
         } else if (k == ProjKind::kOrtho) {
           ok[h] = 1;
-          us[h] = xs[h];
-          vs[h] = ys[h];
-        } else if (!(zs[h] > 0)) {
+          us[h] = xc;
+          vs[h] = yc;
+        } else if (!(z > 0)) {
           ok[h] = 0;
           us[h] = vs[h] = 0;
-        } else {
-          const double inv = 1.0 / zs[h];
-          double x = xs[h] * inv, y = ys[h] * inv;
-          if (k == ProjKind::kPinholeDistorted) {
-            const double c[8] = {ring.dist(0)[s], ring.dist(1)[s], ring.dist(2)[s],
-                                 ring.dist(3)[s], ring.dist(4)[s], ring.dist(5)[s],
-                                 ring.dist(6)[s], ring.dist(7)[s]};
-            Distort(c, x, y, &x, &y);
-          }
+        } else if (k == ProjKind::kPinhole) {  // homogeneous pixel coordinates
+          const double inv = 1.0 / z;
           ok[h] = 1;
-          us[h] = ring.fx()[s] * x + ring.cx()[s];
-          vs[h] = ring.fy()[s] * y + ring.cy()[s];
+          us[h] = xc * inv;
+          vs[h] = yc * inv;
+        } else {
+          const double inv = 1.0 / z;
+          double x = xc * inv, y = yc * inv;
+          const double c[8] = {ring.dist(0)[s], ring.dist(1)[s], ring.dist(2)[s],
+                               ring.dist(3)[s], ring.dist(4)[s], ring.dist(5)[s],
+                               ring.dist(6)[s], ring.dist(7)[s]};
+          Distort(c, x, y, &x, &y);
+          ok[h] = 1;
+          us[h] = fx[h] * x + cx[h];
+          vs[h] = fy[h] * y + cy[h];
         }
       }
   }
 }
 
 // err[h] = |f_{t:t+h} - f'_{t:t+h}|_2 and valid[h] = 1 where both carried points project at t
-// and t + h and the predicted frame t + h is present; err = 0, valid = 0 elsewhere (h = 1..hmax).
-SSME_ALWAYS_INLINE void CompareFlows(int hmax, const double* __restrict gu,
+// and t + h and present[h] = 1 (the predicted frame t + h is present, h in 1..hmax); err = 0,
+// valid = 0 elsewhere (h = 0..npad-1; present[0] = 0 and present[h > hmax] = 0).
+SSME_ALWAYS_INLINE void CompareFlows(int npad, const double* __restrict gu,
                                      const double* __restrict gv, const double* __restrict gok,
                                      const double* __restrict pu, const double* __restrict pv,
                                      const double* __restrict pok, const double* __restrict present,
                                      double* __restrict err, double* __restrict valid) {
   const double gu0 = gu[0], gv0 = gv[0], pu0 = pu[0], pv0 = pv[0];
   const double ok0 = gok[0] * pok[0];
-  for (int h = 1; h <= hmax; ++h) {
+  for (int h = 0; h < npad; ++h) {
     const double ex = (pu[h] - pu0) - (gu[h] - gu0);
     const double ey = (pv[h] - pv0) - (gv[h] - gv0);
     const double v = ok0 * gok[h] * pok[h] * present[h];
@@ -342,7 +364,7 @@ struct BlockPartial {
   std::vector<uint64_t> gt, both;
   uint64_t pixel_windows = 0;
   std::vector<uint32_t> masks;               // distinct masks seen in the block
-  std::vector<double> mask_sum, mask_count;  // [mask * N_H + h - 1]
+  std::vector<double> mask_sum, mask_count;  // [mask * PaddedWindows(N_H) + h]
   void Reset() {
     std::fill(sum.begin(), sum.end(), 0.0);
     std::fill(count.begin(), count.end(), 0);
@@ -356,22 +378,9 @@ struct BlockPartial {
 };
 
 struct ThreadScratch {
-  std::vector<double> gx, gy, gz, gu, gv, gok, px, py, pz, pu, pv, pok, err, valid;
+  std::vector<double> gu, gv, gok, pu, pv, pok, err, valid;
   explicit ThreadScratch(int n)
-      : gx(n),
-        gy(n),
-        gz(n),
-        gu(n),
-        gv(n),
-        gok(n),
-        px(n),
-        py(n),
-        pz(n),
-        pu(n),
-        pv(n),
-        pok(n),
-        err(n),
-        valid(n) {}
+      : gu(n), gv(n), gok(n), pu(n), pv(n), pok(n), err(n), valid(n) {}
 };
 
 // Everything a block needs about frame t.
@@ -387,9 +396,11 @@ struct FrameWork {
   const MeshRing* pred_ring;
   ProjKind gt_kind, pred_kind;
   int base, hmax, nh;
+  int npad, nh_pad;  // PaddedWindows(hmax), PaddedWindows(nh)
   uint32_t region_bits;
   const uint32_t* vertex_regions;
-  const double* pred_present_h;  // [h], 1 if the predicted frame t + h is present
+  // [h], h < npad: 1 if the predicted frame t + h is present and 1 <= h <= hmax, else 0.
+  const double* pred_present_h;
   ErrorMap* map;
   int flow_h;
 };
@@ -398,7 +409,7 @@ SSME_KERNEL_CLONES
 void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScratch* s) {
   part->Reset();
   const SampleGrid& grid = *w.grid;
-  const int nh = w.nh, hmax = w.hmax;
+  const int nh = w.nh, hmax = w.hmax, npad = w.npad, nh_pad = w.nh_pad;
   const int b_begin = std::max(block * kBlockRows, w.gt_rect.b0);
   const int b_end = std::min((block + 1) * kBlockRows, w.gt_rect.b1);
   const double* err = s->err.data();
@@ -428,11 +439,11 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       for (uint32_t m = mask; m != 0; m &= m - 1) ++part->both[std::countr_zero(m)];
       if (hmax == 0 || (mask == 0 && w.map == nullptr)) continue;
 
-      CarryAndProject(*w.gt_ring, gtri, g, w.base, hmax, w.gt_kind, s->gx.data(), s->gy.data(),
-                      s->gz.data(), s->gu.data(), s->gv.data(), s->gok.data());
-      CarryAndProject(*w.pred_ring, w.pred_tris[p.prim], p, w.base, hmax, w.pred_kind, s->px.data(),
-                      s->py.data(), s->pz.data(), s->pu.data(), s->pv.data(), s->pok.data());
-      CompareFlows(hmax, gu, gv, s->gok.data(), pu, pv, s->pok.data(), w.pred_present_h,
+      CarryAndProject(*w.gt_ring, gtri, g, w.base, npad, w.gt_kind, s->gu.data(), s->gv.data(),
+                      s->gok.data());
+      CarryAndProject(*w.pred_ring, w.pred_tris[p.prim], p, w.base, npad, w.pred_kind,
+                      s->pu.data(), s->pv.data(), s->pok.data());
+      CompareFlows(npad, gu, gv, s->gok.data(), pu, pv, s->pok.data(), w.pred_present_h,
                    s->err.data(), s->valid.data());
       const double gu0 = gu[0], gv0 = gv[0], pu0 = pu[0], pv0 = pv[0];
       // The pixel's mask slot (masks repeat over neighbouring pixels).
@@ -444,15 +455,16 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
         if (last_mask < 0) {
           last_mask = static_cast<int>(part->masks.size());
           part->masks.push_back(mask);
-          part->mask_sum.resize(part->mask_sum.size() + nh, 0.0);
-          part->mask_count.resize(part->mask_count.size() + nh, 0.0);
+          part->mask_sum.resize(part->mask_sum.size() + nh_pad, 0.0);
+          part->mask_count.resize(part->mask_count.size() + nh_pad, 0.0);
         }
       }
-      double* __restrict msum = &part->mask_sum[static_cast<size_t>(last_mask) * nh];
-      double* __restrict mcount = &part->mask_count[static_cast<size_t>(last_mask) * nh];
-      for (int h = 1; h <= hmax; ++h) {
-        msum[h - 1] += err[h];
-        mcount[h - 1] += valid[h];
+      double* __restrict msum = &part->mask_sum[static_cast<size_t>(last_mask) * nh_pad];
+      double* __restrict mcount = &part->mask_count[static_cast<size_t>(last_mask) * nh_pad];
+      // Masked lanes add exact zeros.
+      for (int h = 0; h < npad; ++h) {
+        msum[h] += err[h];
+        mcount[h] += valid[h];
       }
       if (w.map != nullptr) {
         double total = 0, windows = 0;
@@ -473,14 +485,14 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
     }
   }
   for (size_t i = 0; i < part->masks.size(); ++i) {
-    const double* msum = &part->mask_sum[i * nh];
-    const double* mcount = &part->mask_count[i * nh];
-    for (int h = 0; h < nh; ++h) part->pixel_windows += static_cast<uint64_t>(mcount[h]);
+    const double* msum = &part->mask_sum[i * nh_pad];
+    const double* mcount = &part->mask_count[i * nh_pad];
+    for (int h = 1; h <= nh; ++h) part->pixel_windows += static_cast<uint64_t>(mcount[h]);
     for (uint32_t m = part->masks[i]; m != 0; m &= m - 1) {
       const size_t r = std::countr_zero(m);
-      for (int h = 0; h < nh; ++h) {
-        part->sum[r * nh + h] += msum[h];
-        part->count[r * nh + h] += static_cast<uint64_t>(mcount[h]);
+      for (int h = 1; h <= nh; ++h) {
+        part->sum[r * nh + h - 1] += msum[h];
+        part->count[r * nh + h - 1] += static_cast<uint64_t>(mcount[h]);
       }
     }
   }
@@ -618,8 +630,9 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
     const int block_first = gt_rect.Empty() ? 0 : gt_rect.b0 / kBlockRows;
     const int block_last = gt_rect.Empty() ? 0 : (gt_rect.b1 + kBlockRows - 1) / kBlockRows;
 
-    std::vector<double> present_h(hmax + 1);
-    for (int h = 0; h <= hmax; ++h) present_h[h] = pred_ring.Present(t + h) ? 1.0 : 0.0;
+    const int npad = PaddedWindows(hmax);
+    std::vector<double> present_h(npad, 0.0);
+    for (int h = 1; h <= hmax; ++h) present_h[h] = pred_ring.Present(t + h) ? 1.0 : 0.0;
     const FrameWork work{&grid,
                          gt_rect,
                          pred_rect,
@@ -635,6 +648,8 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
                          base,
                          hmax,
                          nh,
+                         npad,
+                         PaddedWindows(nh),
                          region_bits,
                          vertex_regions,
                          present_h.data(),
@@ -642,7 +657,7 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
                          flow_h};
 #pragma omp parallel num_threads(threads)
     {
-      ThreadScratch scratch(nh + 1);
+      ThreadScratch scratch(PaddedWindows(nh));
 #pragma omp for schedule(dynamic, 1)
       for (int block = block_first; block < block_last; ++block) {
         ProcessBlock(work, block, &partials[block], &scratch);
