@@ -522,8 +522,8 @@ TEST_CASE("Undetectable convention mistakes, measured through the metrics") {
   }
   // Wrong depth sign on the screen adapter. The face is a height field over the image, so each
   // orthographic ray meets it once whatever the sign: SSME is unchanged. The CD vertex set is the
-  // face mirrored in depth, which no proper similarity can undo: the keypoints are then reflected
-  // (an InputError from the CD) or, if they are nearly coplanar, the CD grows.
+  // face mirrored in depth, which no proper similarity can undo: the CD refuses the reflected
+  // keypoints (an InputError naming the frame; were they nearly coplanar, the CD would grow).
   {
     const Scores right = Score(scene, scene.WriteScreen("depth_right", "none", true));
     const std::string wrong_dir =
@@ -553,15 +553,9 @@ TEST_CASE("Undetectable convention mistakes, measured through the metrics") {
     cd.gt_topology = &scene.gt.topology;
     cd.pred_topology = &entries[0].topology;
     cd.regions = kRegions;
-    try {
-      const CdSequenceResult result = ComputeCdSequence(cd, CdOptions{});
-      fmt::print("wrong depth sign: CD face {:.4f} mm (right: {:.4f} mm)\n",
-                 result.regions[0].cd->mean, right.cd.regions[0].cd->mean);
-      CHECK(result.regions[0].cd->mean > 2 * right.cd.regions[0].cd->mean);
-    } catch (const InputError& e) {
-      fmt::print("wrong depth sign: CD refuses: {}\n", e.what());
-      CHECK_THAT(e.what(), Catch::Contains("frame"));
-    }
+    // The face's keypoints are not coplanar (nose tip): the mirrored set is refused.
+    CHECK_THROWS_WITH(ComputeCdSequence(cd, CdOptions{}),
+                      Catch::Contains("frame 000000") && Catch::Contains("reflection"));
   }
   // mpt without units_to_mm (metres): K/R/t and the mesh scale together, so projections, SSME and
   // the similarity CD are unchanged; only the rigid CD (which needs mm) sees it.
