@@ -22,6 +22,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include "adapters/ground_truth.h"
 #include "adapters/prediction.h"
@@ -571,6 +572,62 @@ TEST_CASE("Undetectable convention mistakes, measured through the metrics") {
     // A face 1000x too small, rigidly placed: the CD is about the GT face's extent.
     CHECK(rigid_m.cd.regions[0].cd->mean > 10 * rigid_mm.cd.regions[0].cd->mean);
   }
+}
+
+// Detectable mistakes in the default "warn" mode: the run goes on, the warning names the file,
+// the frame and the likely convention, and the metrics show the damage.
+TEST_CASE("Warned convention mistakes: numbers still computed, and visibly wrong") {
+  const Scene scene;
+  const auto warn = [](const std::string& dir) {
+    const std::string path = dir + "/method.json";
+    std::ifstream in(path);
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    const std::string from = "\"sanity_check\": \"error\"";
+    const size_t at = text.find(from);
+    REQUIRE(at != std::string::npos);
+    text.replace(at, from.size(), "\"sanity_check\": \"warn\"");
+    WriteText(path, text);
+    return dir;
+  };
+  const Scores right = Score(scene, scene.WriteScreen("flip_right", "H", true));
+  // A 3DDFA-V2 file (H - y) read with y_flip "none": upside down.
+  const Scores flipped = Score(
+      scene, warn(scene.WriteScreen("flip_wrong", "none", true, "H", true, /*use_written=*/true)),
+      CdAlignment::kNone, /*strict=*/false);
+  REQUIRE(flipped.warnings.size() == 1);
+  CHECK_THAT(flipped.warnings[0], Catch::Contains("000000.obj") &&
+                                      Catch::Contains("frame 000000") &&
+                                      Catch::Contains("upside down") && Catch::Contains("y_flip"));
+  REQUIRE(right.ssme.regions[0].ssme);
+  // The face region's coverage drops (the mirrored face overlaps the GT's only partly) and where
+  // it is still evaluated the flows are mirrored in v.
+  const SsmeRegionResult& face = flipped.ssme.regions[0];
+  fmt::print("y_flip none for an H file: face coverage {:.3f} (right {:.3f}), SSME-bar {}\n",
+             face.coverage, right.ssme.regions[0].coverage,
+             face.ssme ? fmt::format("{:.3f} px", *face.ssme) : "null (" + face.null_reason + ")");
+  CHECK(face.coverage < right.ssme.regions[0].coverage - 0.05);
+  if (face.ssme) CHECK(*face.ssme > 2 * *right.ssme.regions[0].ssme);
+  // Metres in a millimetre perspective setup: the face collapses onto the principal point, so no
+  // region keeps the coverage SSME needs (SPEC 2.8): every SSME is null with the reason.
+  const std::string metres = warn(scene.WritePerspective());
+  for (int t = 0; t < kF; ++t) {
+    std::vector<Eigen::Vector3f> v;
+    for (const auto& p : scene.world[t]) v.push_back((p / 1000).cast<float>());
+    test::WriteObjText(fmt::format("{}/seq/meshes/{}.obj", metres, Frame(t)), v,
+                       scene.face.triangles);
+  }
+  const Scores collapsed = Score(scene, metres, CdAlignment::kSimilarity, /*strict=*/false);
+  REQUIRE(collapsed.warnings.size() == 1);
+  CHECK_THAT(collapsed.warnings[0],
+             Catch::Contains("frame 000000") && Catch::Contains("wrong units"));
+  for (const SsmeRegionResult& region : collapsed.ssme.regions) {
+    INFO(region.name);
+    CHECK_FALSE(region.ssme.has_value());
+    CHECK_THAT(region.null_reason, Catch::Contains("coverage"));
+    CHECK(region.coverage < 0.05);
+  }
+  // The similarity CD is scale-free and still sees the same shape (units only matter for rigid).
+  CHECK(std::abs(collapsed.cd.regions[0].cd->mean - right.cd.regions[0].cd->mean) < 1e-3);
 }
 
 }  // namespace
