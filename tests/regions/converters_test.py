@@ -24,6 +24,7 @@ import io
 import json
 import os
 import pickle
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -256,6 +257,7 @@ def main():
     if failures:
         print(f"{len(failures)} failure(s); files kept in {work}")
         return 1
+    shutil.rmtree(work)
     print("all converter checks passed")
     return 0
 
