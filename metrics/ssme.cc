@@ -113,7 +113,8 @@ class MeshRing {
       }
       view[i] = v.cast<float>();
       const Eigen::Vector3d carried =
-          homogeneous ? Eigen::Vector3d(fx * v.x() + cx * v.z(), fy * v.y() + cy * v.z(), v.z()) : v;
+          homogeneous ? Eigen::Vector3d(fx * v.x() + cx * v.z(), fy * v.y() + cy * v.z(), v.z())
+                      : v;
       double* p = &positions_[i * 3 * stride];
       for (int c = 0; c < 3; ++c) {
         for (int s = slot; s < stride; s += slots_) p[c * stride + s] = carried[c];
@@ -219,118 +220,109 @@ class MeshRing {
 #endif
 #define SSME_ALWAYS_INLINE inline __attribute__((always_inline))
 
-// Carries a hit (triangle, Embree (u, v)) over slots base..base+npad-1 of `ring` and projects it:
-// x_h = proj_{C_{t+h}}(sum_k b_k V_{t+h}[tri_k]) for h = 0..npad-1 (npad a multiple of kLanes);
-// ok[h] = 1 if it has a projection, else 0 (then x_h is meaningless). Undistorted pinhole frames
-// are stored in homogeneous pixel coordinates (MeshRing), so u = x * (1/z), v = y * (1/z): the
-// projection commutes with the barycentric sum there because it is linear before the division. Carrying and projecting are one pass per chunk of kLanes
-// windows, so the carried 3D points never leave registers.
-SSME_ALWAYS_INLINE void CarryAndProject(const MeshRing& ring, const Triangle& tri,
-                                        const RayHit& hit, int base, int npad, ProjKind kind,
-                                        double* __restrict us, double* __restrict vs,
+// One hit (triangle, Embree (u, v)) of `ring`, carried over the slots base, base+1, ...:
+// X(h) = sum_k b_k V_{t+h}[tri_k], per coordinate. Undistorted pinhole frames are stored in
+// homogeneous pixel coordinates (MeshRing), so their projection is u = x * (1/z), v = y * (1/z):
+// it commutes with the barycentric sum because it is linear before the division.
+struct Carrier {
+  double b0, b1, b2;
+  const double* __restrict x0;
+  const double* __restrict x1;
+  const double* __restrict x2;
+  int stride;
+  const double* fx;  // per slot from base on
+  const double* fy;
+  const double* cx;
+  const double* cy;
+  const double* dist[8];
+
+  SSME_ALWAYS_INLINE Carrier(const MeshRing& ring, const Triangle& tri, const RayHit& hit, int base)
+      : b0(1.0 - static_cast<double>(hit.u) - static_cast<double>(hit.v)),
+        b1(hit.u),
+        b2(hit.v),
+        x0(ring.positions(tri[0]) + base),
+        x1(ring.positions(tri[1]) + base),
+        x2(ring.positions(tri[2]) + base),
+        stride(ring.stride()),
+        fx(ring.fx() + base),
+        fy(ring.fy() + base),
+        cx(ring.cx() + base),
+        cy(ring.cy() + base) {
+    for (int c = 0; c < 8; ++c) dist[c] = ring.dist(c) + base;
+  }
+  SSME_ALWAYS_INLINE double Coord(int c, int h) const {
+    const int o = c * stride + h;
+    return b0 * x0[o] + b1 * x1[o] + b2 * x2[o];
+  }
+};
+
+// Projection of the carried point of window h under a frame of kind K: ok = 1 if it has one, else
+// 0 (then u, v are meaningless, maybe inf or NaN, and masked by ok).
+template <ProjKind K>
+SSME_ALWAYS_INLINE void Project(const Carrier& c, int h, double* u, double* v, double* ok) {
+  if constexpr (K == ProjKind::kOrtho) {
+    *u = c.Coord(0, h);
+    *v = c.Coord(1, h);
+    *ok = 1;
+  } else {
+    const double xc = c.Coord(0, h), yc = c.Coord(1, h), z = c.Coord(2, h);
+    const double inv = 1.0 / z;
+    *ok = z > 0 ? 1.0 : 0.0;
+    if constexpr (K == ProjKind::kPinhole) {
+      *u = xc * inv;
+      *v = yc * inv;
+    } else {
+      const double x = xc * inv, y = yc * inv;
+      // Distortion::Apply (core/camera.cc), written out so that it vectorizes.
+      const double k1 = c.dist[0][h], k2 = c.dist[1][h], p1 = c.dist[2][h], p2 = c.dist[3][h],
+                   k3 = c.dist[4][h], k4 = c.dist[5][h], k5 = c.dist[6][h], k6 = c.dist[7][h];
+      const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+      const double radial = (1 + k1 * r2 + k2 * r4 + k3 * r6) / (1 + k4 * r2 + k5 * r4 + k6 * r6);
+      const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+      const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+      *u = c.fx[h] * xd + c.cx[h];
+      *v = c.fy[h] * yd + c.cy[h];
+    }
+  }
+}
+
+// x_h = proj_{C_{t+h}}(X(h)) and ok[h] for h = 0..npad-1 (npad a multiple of kLanes), for a
+// window whose frames may have different camera kinds (slot by slot), or into arrays for the
+// error maps. Same arithmetic as Project<K>, so both paths give the same bits.
+SSME_ALWAYS_INLINE void CarryAndProject(const MeshRing& ring, const Carrier& c, int base, int npad,
+                                        ProjKind kind, double* __restrict us, double* __restrict vs,
                                         double* __restrict ok) {
-  const double b1 = hit.u, b2 = hit.v;
-  const double b0 = 1.0 - b1 - b2;
-  const int stride = ring.stride();
-  const double* __restrict x0 = ring.positions(tri[0]) + base;
-  const double* __restrict x1 = ring.positions(tri[1]) + base;
-  const double* __restrict x2 = ring.positions(tri[2]) + base;
-  const double* __restrict y0 = x0 + stride;
-  const double* __restrict y1 = x1 + stride;
-  const double* __restrict y2 = x2 + stride;
-  const double* __restrict z0 = x0 + 2 * stride;
-  const double* __restrict z1 = x1 + 2 * stride;
-  const double* __restrict z2 = x2 + 2 * stride;
-  const double* __restrict fx = ring.fx() + base;
-  const double* __restrict fy = ring.fy() + base;
-  const double* __restrict cx = ring.cx() + base;
-  const double* __restrict cy = ring.cy() + base;
   switch (kind) {
     case ProjKind::kPinhole:
-      for (int c = 0; c < npad; c += kLanes) {
-        for (int h = c; h < c + kLanes; ++h) {
-          const double x = b0 * x0[h] + b1 * x1[h] + b2 * x2[h];
-          const double y = b0 * y0[h] + b1 * y1[h] + b2 * y2[h];
-          const double z = b0 * z0[h] + b1 * z1[h] + b2 * z2[h];
-          // Behind the camera: u, v are garbage (maybe inf) but ok = 0 masks them.
-          const double inv = 1.0 / z;
-          us[h] = x * inv;
-          vs[h] = y * inv;
-          ok[h] = z > 0 ? 1.0 : 0.0;
-        }
+      for (int h = 0; h < npad; ++h) Project<ProjKind::kPinhole>(c, h, &us[h], &vs[h], &ok[h]);
+      break;
+    case ProjKind::kPinholeDistorted:
+      for (int h = 0; h < npad; ++h) {
+        Project<ProjKind::kPinholeDistorted>(c, h, &us[h], &vs[h], &ok[h]);
       }
       break;
-    case ProjKind::kPinholeDistorted: {
-      const double* __restrict k1 = ring.dist(0) + base;
-      const double* __restrict k2 = ring.dist(1) + base;
-      const double* __restrict p1c = ring.dist(2) + base;
-      const double* __restrict p2c = ring.dist(3) + base;
-      const double* __restrict k3 = ring.dist(4) + base;
-      const double* __restrict k4 = ring.dist(5) + base;
-      const double* __restrict k5 = ring.dist(6) + base;
-      const double* __restrict k6 = ring.dist(7) + base;
-      for (int c = 0; c < npad; c += kLanes) {
-        for (int h = c; h < c + kLanes; ++h) {
-          const double xc = b0 * x0[h] + b1 * x1[h] + b2 * x2[h];
-          const double yc = b0 * y0[h] + b1 * y1[h] + b2 * y2[h];
-          const double z = b0 * z0[h] + b1 * z1[h] + b2 * z2[h];
-          const double inv = 1.0 / z;
-          const double x = xc * inv, y = yc * inv;
-          // Distortion::Apply (core/camera.cc), written out so that it vectorizes.
-          const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
-          const double radial = (1 + k1[h] * r2 + k2[h] * r4 + k3[h] * r6) /
-                                (1 + k4[h] * r2 + k5[h] * r4 + k6[h] * r6);
-          const double xd = x * radial + 2 * p1c[h] * x * y + p2c[h] * (r2 + 2 * x * x);
-          const double yd = y * radial + p1c[h] * (r2 + 2 * y * y) + 2 * p2c[h] * x * y;
-          us[h] = fx[h] * xd + cx[h];
-          vs[h] = fy[h] * yd + cy[h];
-          ok[h] = z > 0 ? 1.0 : 0.0;
-        }
-      }
-      break;
-    }
     case ProjKind::kOrtho:
-      for (int c = 0; c < npad; c += kLanes) {
-        for (int h = c; h < c + kLanes; ++h) {
-          ok[h] = 1;
-          us[h] = b0 * x0[h] + b1 * x1[h] + b2 * x2[h];
-          vs[h] = b0 * y0[h] + b1 * y1[h] + b2 * y2[h];
-        }
-      }
+      for (int h = 0; h < npad; ++h) Project<ProjKind::kOrtho>(c, h, &us[h], &vs[h], &ok[h]);
       break;
     default:  // frames of the window with different camera kinds
       for (int h = 0; h < npad; ++h) {
         const int s = base + h;
-        const ProjKind k = ring.kinds()[s];
-        const double xc = b0 * x0[h] + b1 * x1[h] + b2 * x2[h];
-        const double yc = b0 * y0[h] + b1 * y1[h] + b2 * y2[h];
-        const double z = b0 * z0[h] + b1 * z1[h] + b2 * z2[h];
         if (!ring.present()[s]) {
           ok[h] = 0;
           us[h] = vs[h] = 0;
-        } else if (k == ProjKind::kOrtho) {
-          ok[h] = 1;
-          us[h] = xc;
-          vs[h] = yc;
-        } else if (!(z > 0)) {
-          ok[h] = 0;
-          us[h] = vs[h] = 0;
-        } else if (k == ProjKind::kPinhole) {  // homogeneous pixel coordinates
-          const double inv = 1.0 / z;
-          ok[h] = 1;
-          us[h] = xc * inv;
-          vs[h] = yc * inv;
-        } else {
-          const double inv = 1.0 / z;
-          double x = xc * inv, y = yc * inv;
-          const double c[8] = {ring.dist(0)[s], ring.dist(1)[s], ring.dist(2)[s],
-                               ring.dist(3)[s], ring.dist(4)[s], ring.dist(5)[s],
-                               ring.dist(6)[s], ring.dist(7)[s]};
-          Distort(c, x, y, &x, &y);
-          ok[h] = 1;
-          us[h] = fx[h] * x + cx[h];
-          vs[h] = fy[h] * y + cy[h];
+          continue;
         }
+        switch (ring.kinds()[s]) {
+          case ProjKind::kOrtho:
+            Project<ProjKind::kOrtho>(c, h, &us[h], &vs[h], &ok[h]);
+            break;
+          case ProjKind::kPinhole:
+            Project<ProjKind::kPinhole>(c, h, &us[h], &vs[h], &ok[h]);
+            break;
+          default:
+            Project<ProjKind::kPinholeDistorted>(c, h, &us[h], &vs[h], &ok[h]);
+        }
+        if (ok[h] == 0) us[h] = vs[h] = 0;
       }
   }
 }
@@ -352,6 +344,47 @@ SSME_ALWAYS_INLINE void CompareFlows(int npad, const double* __restrict gu,
     const double e = std::sqrt(ex * ex + ey * ey);  // vectorizes: see CMakeLists.txt
     err[h] = v != 0 ? e : 0.0;
     valid[h] = v;
+  }
+}
+
+// The fast path: CarryAndProject of both hits, CompareFlows and the accumulation
+// msum[h] += err[h], mcount[h] += valid[h] in one pass per chunk of kLanes windows, so nothing
+// goes through memory. The reference points x_0 are computed first with the lane arithmetic, so
+// the results are bit-identical to the general path.
+template <ProjKind G, ProjKind P>
+SSME_ALWAYS_INLINE void CarryCompareAccumulate(const Carrier& gc, const Carrier& pc, int npad,
+                                               const double* __restrict present,
+                                               double* __restrict msum, double* __restrict mcount) {
+  double gu0, gv0, gok0, pu0, pv0, pok0;
+  Project<G>(gc, 0, &gu0, &gv0, &gok0);
+  Project<P>(pc, 0, &pu0, &pv0, &pok0);
+  const double ok0 = gok0 * pok0;
+  for (int h = 0; h < npad; ++h) {
+    double gu, gv, gok, pu, pv, pok;
+    Project<G>(gc, h, &gu, &gv, &gok);
+    Project<P>(pc, h, &pu, &pv, &pok);
+    const double ex = (pu - pu0) - (gu - gu0);
+    const double ey = (pv - pv0) - (gv - gv0);
+    const double v = ok0 * gok * pok * present[h];
+    const double e = std::sqrt(ex * ex + ey * ey);
+    msum[h] += v != 0 ? e : 0.0;
+    mcount[h] += v;
+  }
+}
+
+template <ProjKind G>
+SSME_ALWAYS_INLINE void CarryCompareAccumulate(ProjKind pred_kind, const Carrier& gc,
+                                               const Carrier& pc, int npad, const double* present,
+                                               double* msum, double* mcount) {
+  switch (pred_kind) {
+    case ProjKind::kPinhole:
+      CarryCompareAccumulate<G, ProjKind::kPinhole>(gc, pc, npad, present, msum, mcount);
+      break;
+    case ProjKind::kPinholeDistorted:
+      CarryCompareAccumulate<G, ProjKind::kPinholeDistorted>(gc, pc, npad, present, msum, mcount);
+      break;
+    default:
+      CarryCompareAccumulate<G, ProjKind::kOrtho>(gc, pc, npad, present, msum, mcount);
   }
 }
 
@@ -379,8 +412,7 @@ struct BlockPartial {
 
 struct ThreadScratch {
   std::vector<double> gu, gv, gok, pu, pv, pok, err, valid;
-  explicit ThreadScratch(int n)
-      : gu(n), gv(n), gok(n), pu(n), pv(n), pok(n), err(n), valid(n) {}
+  explicit ThreadScratch(int n) : gu(n), gv(n), gok(n), pu(n), pv(n), pok(n), err(n), valid(n) {}
 };
 
 // Everything a block needs about frame t.
@@ -419,6 +451,9 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
   const double* pu = s->pu.data();
   const double* pv = s->pv.data();
   int last_mask = -1;
+  // The fused pass needs one camera kind per mesh over the window and no per-pixel outputs.
+  const bool fused =
+      w.map == nullptr && w.gt_kind != ProjKind::kMixed && w.pred_kind != ProjKind::kMixed;
   for (int b = b_begin; b < b_end; ++b) {
     for (int a = w.gt_rect.a0; a < w.gt_rect.a1; ++a) {
       const size_t index = grid.Index(a, b);
@@ -439,13 +474,6 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       for (uint32_t m = mask; m != 0; m &= m - 1) ++part->both[std::countr_zero(m)];
       if (hmax == 0 || (mask == 0 && w.map == nullptr)) continue;
 
-      CarryAndProject(*w.gt_ring, gtri, g, w.base, npad, w.gt_kind, s->gu.data(), s->gv.data(),
-                      s->gok.data());
-      CarryAndProject(*w.pred_ring, w.pred_tris[p.prim], p, w.base, npad, w.pred_kind,
-                      s->pu.data(), s->pv.data(), s->pok.data());
-      CompareFlows(npad, gu, gv, s->gok.data(), pu, pv, s->pok.data(), w.pred_present_h,
-                   s->err.data(), s->valid.data());
-      const double gu0 = gu[0], gv0 = gv[0], pu0 = pu[0], pv0 = pv[0];
       // The pixel's mask slot (masks repeat over neighbouring pixels).
       if (last_mask < 0 || part->masks[last_mask] != mask) {
         last_mask = -1;
@@ -461,6 +489,31 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       }
       double* __restrict msum = &part->mask_sum[static_cast<size_t>(last_mask) * nh_pad];
       double* __restrict mcount = &part->mask_count[static_cast<size_t>(last_mask) * nh_pad];
+      const Carrier gc(*w.gt_ring, gtri, g, w.base);
+      const Carrier pc(*w.pred_ring, w.pred_tris[p.prim], p, w.base);
+      if (fused) {
+        switch (w.gt_kind) {
+          case ProjKind::kPinhole:
+            CarryCompareAccumulate<ProjKind::kPinhole>(w.pred_kind, gc, pc, npad, w.pred_present_h,
+                                                       msum, mcount);
+            break;
+          case ProjKind::kPinholeDistorted:
+            CarryCompareAccumulate<ProjKind::kPinholeDistorted>(w.pred_kind, gc, pc, npad,
+                                                                w.pred_present_h, msum, mcount);
+            break;
+          default:
+            CarryCompareAccumulate<ProjKind::kOrtho>(w.pred_kind, gc, pc, npad, w.pred_present_h,
+                                                     msum, mcount);
+        }
+        continue;
+      }
+      CarryAndProject(*w.gt_ring, gc, w.base, npad, w.gt_kind, s->gu.data(), s->gv.data(),
+                      s->gok.data());
+      CarryAndProject(*w.pred_ring, pc, w.base, npad, w.pred_kind, s->pu.data(), s->pv.data(),
+                      s->pok.data());
+      CompareFlows(npad, gu, gv, s->gok.data(), pu, pv, s->pok.data(), w.pred_present_h,
+                   s->err.data(), s->valid.data());
+      const double gu0 = gu[0], gv0 = gv[0], pu0 = pu[0], pv0 = pv[0];
       // Masked lanes add exact zeros.
       for (int h = 0; h < npad; ++h) {
         msum[h] += err[h];
