@@ -429,6 +429,76 @@ TEST_CASE("1 and 2 threads are bit-identical", "[ssme]") {
   CHECK(r1.pixel_windows == r2.pixel_windows);
 }
 
+TEST_CASE("fused and general kernel paths are bit-identical", "[ssme]") {
+  // Without error maps a window whose frames share one camera kind per mesh goes through the
+  // fused pass; frames with an error map, and windows of mixed kinds, through the general one.
+  // Both must give the same bits (N_H = 9: two chunks of windows, one partly masked).
+  PinholeCamera distorted = Cam();
+  distorted.distortion.coeffs = {-0.1, 0.01, 0.001, 0, 0, 0, 0, 0};
+  const Grid a = BigPlane(13, false);
+  const Grid b = BigPlane(8, true);
+  const int frames = 12;
+  const Motion gm = [](const Eigen::Vector3d& x, int t, int) {
+    return Eigen::Vector3d(x.x() + 0.1 * t, x.y() + 0.02 * t * x.x(),
+                           kZ + 0.4 * std::sin(x.x() + 0.3 * t) + 0.1 * x.y() * x.y());
+  };
+  const Motion pm = [](const Eigen::Vector3d& x, int t, int) {
+    return Eigen::Vector3d(x.x() + 0.12 * t, x.y(), kZ + 0.3 * std::sin(x.x() + 0.2 * t));
+  };
+  // The prediction's screen-space form (u, v, depth) under Cam(), for orthographic frames.
+  const auto screen = [&](const Eigen::Vector3d& x, int t) {
+    const Eigen::Vector3d w = pm(x, t, 0);
+    return Eigen::Vector3d(kF * w.x() / w.z() + kCx, kF * w.y() / w.z() + kCy, w.z());
+  };
+  // Kind of frame t: 0 pinhole, 1 distorted pinhole, 2 orthographic.
+  const auto make_pred = [&](const std::function<int(int)>& kind) {
+    std::vector<std::optional<MeshFrame>> out(frames);
+    for (int t = 0; t < frames; ++t) {
+      MeshFrame f;
+      const int k = kind(t);
+      if (k == 2) {
+        f.camera = OrthographicCamera{};
+      } else {
+        f.camera = k == 0 ? Cam() : distorted;
+      }
+      for (const Eigen::Vector3d& x : b.local) {
+        f.vertices.push_back((k == 2 ? screen(x, t) : pm(x, t, 0)).cast<float>());
+      }
+      out[t] = std::move(f);
+    }
+    return InMemoryFrameSource(b.tris, std::move(out));
+  };
+  std::vector<uint32_t> masks(a.local.size());
+  for (size_t i = 0; i < masks.size(); ++i) masks[i] = 1u | (a.local[i].y() < 0 ? 2u : 4u);
+  const std::vector<SsmeRegionInput> regions = {{"face", true}, {"up", true}, {"down", true}};
+  SsmeOptions fast = Opts(9), general = Opts(9);
+  for (int t = 0; t < frames; ++t) general.error_map_frames.push_back(t);
+
+  const std::vector<std::pair<std::string, std::function<int(int)>>> cases = {
+      {"pinhole", [](int) { return 0; }},
+      {"distorted", [](int) { return 1; }},
+      {"orthographic", [](int) { return 2; }},
+      {"mixed", [](int t) { return t % 3; }}};
+  for (const Camera& gt_camera : {Camera(Cam()), Camera(distorted)}) {
+    const auto gt = MakeSource(a, frames, gm, gt_camera);
+    for (const auto& [name, kind] : cases) {
+      INFO("prediction frames: " << name);
+      const auto pred = make_pred(kind);
+      const auto r1 = Run(gt, pred, fast, masks, regions);
+      const auto r2 = Run(gt, pred, general, masks, regions);
+      CHECK(r2.error_maps.size() == static_cast<size_t>(frames));
+      for (size_t r = 0; r < regions.size(); ++r) {
+        REQUIRE(r1.regions[r].ssme.has_value());
+        CHECK(*r1.regions[r].ssme > 0.01);  // a non-trivial value
+        CHECK(r1.regions[r].ssme == r2.regions[r].ssme);
+        CHECK(r1.regions[r].ssme_h == r2.regions[r].ssme_h);
+        CHECK(r1.regions[r].both_pixels == r2.regions[r].both_pixels);
+      }
+      CHECK(r1.pixel_windows == r2.pixel_windows);
+    }
+  }
+}
+
 TEST_CASE("stride sample grid", "[ssme]") {
   const SampleGrid g1(kW, kH, 1);
   CHECK(g1.cols == kW);
