@@ -13,6 +13,7 @@
 #include <cstdio>
 
 #include "core/sequence.h"
+#include "core/thread_policy.h"
 #include "metrics/ssme.h"
 
 namespace ssme {
@@ -112,6 +113,7 @@ double PeakRssMiB() {
 
 int main(int argc, char** argv) {
   using namespace ssme;
+  UsePassiveOpenMpWaitPolicy(argv);  // as ssme_eval does (core/thread_policy.h)
   CLI::App app{"SSME engine benchmark (synthetic Multiface-scale sequence)"};
   int frames = 150, windows = 30, stride = 1;
   std::vector<int> threads = {1, 2};

@@ -10,6 +10,7 @@
 
 #include "benchmark/runner.h"
 #include "core/error.h"
+#include "core/thread_policy.h"
 #include "reports/outputs.h"
 #include "reports/results_json.h"
 
@@ -151,6 +152,7 @@ int Main(int argc, char** argv) {
 }  // namespace ssme
 
 int main(int argc, char** argv) {
+  ssme::UsePassiveOpenMpWaitPolicy(argv);
   try {
     return ssme::Main(argc, argv);
   } catch (const ssme::UsageError& e) {

@@ -17,3 +17,6 @@ set_tests_properties(e2e_cli_test PROPERTIES FIXTURES_REQUIRED e2e_tiny_data TIM
 ssme_add_test(e2e_html_browser_test SOURCES ${CMAKE_CURRENT_LIST_DIR}/html_browser_test.cc
               DEPS ssme_reports opencv::core opencv::imgcodecs)
 set_tests_properties(e2e_html_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+add_test(NAME e2e_wait_policy
+         COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/wait_policy.sh $<TARGET_FILE:ssme_eval>)
