@@ -299,6 +299,31 @@ std::string MissingFrames(const Leaderboard& board) {
   return out + "</tbody></table>\n";
 }
 
+// The adapter sanity warnings of every (entry, sequence), so a suspicious input (a likely y-flip,
+// unit or crop mistake; docs/adapters.md) is seen next to the numbers it produced.
+std::string AdapterWarnings(const Leaderboard& board) {
+  std::string rows;
+  size_t count = 0;
+  for (const LeaderboardRow& row : board.rows) {
+    for (const SequenceResult& sequence : row.entry->sequences) {
+      for (const std::string& warning : sequence.warnings) {
+        rows += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                            HtmlEscape(row.entry->method.id), HtmlEscape(sequence.id),
+                            HtmlEscape(warning));
+        ++count;
+      }
+    }
+  }
+  if (count == 0) {
+    return "<p id=\"warnings\">No adapter sanity warnings.</p>\n";
+  }
+  return fmt::format(
+      "<p>{} warning{} from the adapters' sanity checks (docs/adapters.md): the numbers above "
+      "were computed, but check these inputs.</p>\n<table id=\"warnings\"><thead><tr>"
+      "<th>Entry</th><th>Sequence</th><th>Warning</th></tr></thead><tbody>\n{}</tbody></table>\n",
+      count, count == 1 ? "" : "s", rows);
+}
+
 std::string ErrorMaps(const Leaderboard& board) {
   std::string out;
   for (const LeaderboardRow& row : board.rows) {
@@ -424,6 +449,7 @@ std::string HtmlReport(const Leaderboard& board) {
       "prediction also covers; a missing frame counts as uncovered.</p>\n" +
       CoverageTable(board);
   out += "<h2>Missing frames</h2>\n" + MissingFrames(board);
+  out += "<h2>Adapter warnings</h2>\n" + AdapterWarnings(board);
   out += "<h2>Error maps</h2>\n<div>" + ErrorMaps(board) + "</div>\n";
   out += "<script>" + std::string(kScript) + "</script>\n</body></html>\n";
   return out;

@@ -60,6 +60,26 @@ TEST_CASE("The report escapes every input string and contains table rows and cur
   CHECK(html.find("NaN") == std::string::npos);
 }
 
+TEST_CASE("The report lists the adapter sanity warnings, escaped") {
+  std::vector<EntryResult> results = {SampleEntry("Flipped", "flipped", "single-image", 3.0, 1.0),
+                                      SampleEntry("Clean", "clean", "sequence", 1.0, 1.2)};
+  const Leaderboard clean = BuildLeaderboard(results);
+  CHECK(HtmlReport(clean).find("No adapter sanity warnings.") != std::string::npos);
+
+  results[0].sequences[0].warnings = {"frame 000003: 41% of the vertices <outside> the image",
+                                      "frame 000004: keypoints mirrored"};
+  const std::string html = HtmlReport(BuildLeaderboard(results));
+  CHECK(html.find("No adapter sanity warnings.") == std::string::npos);
+  CHECK(html.find("2 warnings from the adapters") != std::string::npos);
+  const size_t table = html.find("<table id=\"warnings\"");
+  REQUIRE(table != std::string::npos);
+  const std::string rows = html.substr(table, html.find("</table>", table) - table);
+  CHECK(Count(rows, "<tr>") == 1 + 2);
+  CHECK(rows.find("<td>flipped</td>") != std::string::npos);
+  CHECK(rows.find("41% of the vertices &lt;outside&gt; the image") != std::string::npos);
+  CHECK(rows.find("<outside>") == std::string::npos);
+}
+
 TEST_CASE("Nice ticks") {
   CHECK(NiceTicks(30, 6) == std::vector<double>{0, 5, 10, 15, 20, 25, 30});
   CHECK(NiceTicks(7.3, 5) == std::vector<double>{0, 2, 4, 6, 8});
