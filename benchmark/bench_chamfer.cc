@@ -3,7 +3,8 @@
 // shape in another tessellation, smoothly deformed by up to 1 mm and moved by a similarity, with
 // keypoints from the nearest vertices of each tessellation (so the keypoint fit is a few mm off).
 // Full ICP (similarity, tolerance 1e-4, cap 200) over the "face" region. Prints the median and
-// minimum wall time per frame over several runs and the ICP iterations. Target: <= 20 ms.
+// minimum thread CPU time per frame over several runs, the ICP iterations and the split into
+// fixed and per-iteration cost. Target: <= 20 ms.
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -11,7 +12,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <ctime>
@@ -100,10 +100,37 @@ ssme::Topology MakeTopology(const Mesh& m) {
   return t;
 }
 
-double CpuMs() {
+// CPU time of the calling thread: the machine is shared, so wall time includes waiting for a
+// core; everything runs on this thread (OpenMP and TBB limited to 1 thread).
+double ThreadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+double ProcessCpuMs() {
   timespec ts;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+struct Timing {
+  double median = 0, min = 0, process_median = 0;
+};
+
+// Runs the frame `runs` times; per-run thread and process CPU times.
+Timing TimeFrame(const ssme::CdInput& input, const ssme::CdOptions& options, int runs,
+                 ssme::CdSequenceResult* result) {
+  std::vector<double> thread_ms, process_ms;
+  for (int run = 0; run < runs; ++run) {
+    const double p0 = ProcessCpuMs(), t0 = ThreadCpuMs();
+    *result = ssme::ComputeCdSequence(input, options);
+    thread_ms.push_back(ThreadCpuMs() - t0);
+    process_ms.push_back(ProcessCpuMs() - p0);
+  }
+  std::sort(thread_ms.begin(), thread_ms.end());
+  std::sort(process_ms.begin(), process_ms.end());
+  return {thread_ms[thread_ms.size() / 2], thread_ms.front(), process_ms[process_ms.size() / 2]};
 }
 
 }  // namespace
@@ -137,51 +164,51 @@ int main(int argc, char** argv) {
   input.regions = {"face"};
   ssme::CdOptions options;
   options.num_threads = 1;
-  if (argc > 1) options.max_iterations = std::atoi(argv[1]);  // for profiling the fixed cost
+  // Optional arguments: the ICP cap (default 200, SPEC 3.3) and the number of timed runs.
+  if (argc > 1) options.max_iterations = std::atoi(argv[1]);
+  const int runs = argc > 2 ? std::max(1, std::atoi(argv[2])) : 15;
 
   fmt::print(
       "bench_chamfer: {} GT vertices ({} in the alignment set), prediction {} vertices / {} "
-      "triangles, 1 thread\n",
+      "triangles, 1 thread, {} runs\n",
       gt.vertices.size(), gt_topo.region_vertices[0].size(), pred.vertices.size(),
-      pred.triangles.size());
-  // Wall time, and the process CPU time: on a shared machine the latter is what one idle core
-  // would take (the wall time includes waiting for the core).
-  std::vector<double> ms, cpu_ms;
+      pred.triangles.size(), runs);
   ssme::CdSequenceResult result;
-  for (int run = 0; run < 9; ++run) {
-    const double cpu_start = CpuMs();
-    const auto start = std::chrono::steady_clock::now();
-    result = ssme::ComputeCdSequence(input, options);
-    const auto stop = std::chrono::steady_clock::now();
-    ms.push_back(std::chrono::duration<double, std::milli>(stop - start).count());
-    cpu_ms.push_back(CpuMs() - cpu_start);
-  }
+  const Timing full = TimeFrame(input, options, runs, &result);
   const ssme::CdFrameResult& f = result.frames.at(0);
-  std::sort(ms.begin(), ms.end());
-  std::sort(cpu_ms.begin(), cpu_ms.end());
   fmt::print(
-      "ICP iterations {} (converged {}), final msd {:.6g} mm^2, face CD mean {:.4f} mm, "
-      "scale {:.6f} (expected {:.6f})\n",
+      "ICP iterations {} (converged {}), final msd {:.9g} mm^2, face CD mean {:.9f} mm, "
+      "scale {:.9f} (expected {:.9f})\n",
       f.iterations, f.converged, f.final_msd, result.regions[0].cd->mean, f.gt_from_pred.scale,
       1 / move.scale);
+  // The fixed cost: the same frame without re-estimation (keypoint fit, index build, the first
+  // ICP query pass, the distances of the other GT vertices); the rest is per re-estimation.
+  ssme::CdOptions no_icp = options;
+  no_icp.max_iterations = 0;
+  ssme::CdSequenceResult fixed_result;
+  const Timing fixed = TimeFrame(input, no_icp, runs, &fixed_result);
   // Parts of the fixed cost: the index build and one pass of plain queries over all GT vertices.
   {
     std::vector<V> pv, gv;
     for (const auto& v : pred.vertices) pv.push_back(v.cast<double>());
     for (const auto& v : gt.vertices) gv.push_back(f.gt_from_pred.Inverse() * v.cast<double>());
-    const double t0 = CpuMs();
+    const double t0 = ThreadCpuMs();
     const ssme::ClosestPointIndex index(pv, pred.triangles);
-    const double t1 = CpuMs();
+    const double t1 = ThreadCpuMs();
     double sum = 0;
     for (const V& g : gv) sum += index.Query(g).distance;
-    const double t2 = CpuMs();
-    fmt::print("index build {:.2f} ms CPU; {} plain queries {:.2f} ms CPU ({:.0f} ns each)\n",
-               t1 - t0, gv.size(), t2 - t1, (t2 - t1) * 1e6 / gv.size());
+    const double t2 = ThreadCpuMs();
+    fmt::print("index build {:.2f} ms; {} plain queries {:.2f} ms ({:.0f} ns each)\n", t1 - t0,
+               gv.size(), t2 - t1, (t2 - t1) * 1e6 / gv.size());
     if (!(sum >= 0)) return 1;
   }
+  const double per_iteration = f.iterations > 0 ? (full.median - fixed.median) / f.iterations : 0;
   fmt::print(
-      "ms per frame: median {:.2f}, min {:.2f} wall; median {:.2f}, min {:.2f} CPU; over {} "
-      "runs (target <= 20)\n",
-      ms[ms.size() / 2], ms.front(), cpu_ms[cpu_ms.size() / 2], cpu_ms.front(), ms.size());
+      "split (thread CPU, medians): fixed {:.2f} ms + {} iterations x {:.3f} ms = {:.2f} ms\n",
+      fixed.median, f.iterations, per_iteration, fixed.median + f.iterations * per_iteration);
+  fmt::print(
+      "ms per frame (thread CPU): median {:.2f}, min {:.2f} (process CPU median {:.2f}); target "
+      "<= 20\n",
+      full.median, full.min, full.process_median);
   return 0;
 }

@@ -52,23 +52,52 @@ AlignmentFit EstimateSimilarity(const std::vector<Eigen::Vector3d>& source,
   if (n < 3) {
     throw InputError(fmt::format("{}: {} point pairs, at least 3 are needed", context, n));
   }
+  // Each ICP iteration calls this on ~2k pairs: one pass for the means, one for the second
+  // moments; the finiteness check is on the sums (a NaN or infinity propagates into them).
   Eigen::Vector3d mean_x = Eigen::Vector3d::Zero(), mean_y = Eigen::Vector3d::Zero();
   for (size_t i = 0; i < n; ++i) {
-    if (!source[i].allFinite() || !target[i].allFinite()) {
-      throw InputError(fmt::format("{}: point pair {} is not finite", context, i));
-    }
     mean_x += source[i];
     mean_y += target[i];
   }
+  if (!mean_x.allFinite() || !mean_y.allFinite()) {
+    for (size_t i = 0; i < n; ++i) {
+      if (!source[i].allFinite() || !target[i].allFinite()) {
+        throw InputError(fmt::format("{}: point pair {} is not finite", context, i));
+      }
+    }
+    throw InputError(
+        fmt::format("{}: the point coordinates are too large (their sum overflows)", context));
+  }
   mean_x /= static_cast<double>(n);
   mean_y /= static_cast<double>(n);
-  Eigen::Matrix3d cov_x = Eigen::Matrix3d::Zero(), cov_y = Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d cross = Eigen::Matrix3d::Zero();
+  // Sums of x x^T, y y^T (upper triangles: symmetric) and y x^T, entry by entry in point order.
+  double sxx[6] = {0, 0, 0, 0, 0, 0}, syy[6] = {0, 0, 0, 0, 0, 0};
+  double syx[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  auto add_upper = [](const Eigen::Vector3d& v, double* s) {
+    s[0] += v[0] * v[0];
+    s[1] += v[0] * v[1];
+    s[2] += v[0] * v[2];
+    s[3] += v[1] * v[1];
+    s[4] += v[1] * v[2];
+    s[5] += v[2] * v[2];
+  };
   for (size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d x = source[i] - mean_x, y = target[i] - mean_y;
-    cov_x.noalias() += x * x.transpose();
-    cov_y.noalias() += y * y.transpose();
-    cross.noalias() += y * x.transpose();
+    add_upper(x, sxx);
+    add_upper(y, syy);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) syx[3 * r + c] += y[r] * x[c];
+    }
+  }
+  auto symmetric = [](const double* s) {
+    Eigen::Matrix3d m;
+    m << s[0], s[1], s[2], s[1], s[3], s[4], s[2], s[4], s[5];
+    return m;
+  };
+  Eigen::Matrix3d cov_x = symmetric(sxx), cov_y = symmetric(syy);
+  Eigen::Matrix3d cross;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) cross(r, c) = syx[3 * r + c];
   }
   cov_x /= static_cast<double>(n);
   cov_y /= static_cast<double>(n);

@@ -66,19 +66,29 @@ struct Matches {
   std::vector<ClosestPointIndex::NearCache> caches;  // per point, for the ICP loop
 };
 
+// hint_radius: without the cache, a point within that distance (GT units) of the previous one of
+// its chunk seeds its search with the previous answer (exact either way; it saves the KD-tree
+// seed). The caches are seeded by the KD-tree: a looser seed makes larger balls that cost more
+// over the ICP loop than the seed saves.
 void QueryMatches(const ClosestPointIndex& index, const Sim3d& gt_from_pred,
                   const std::vector<Eigen::Vector3d>& gt, const std::vector<uint32_t>& ids,
-                  bool cached, int threads, Matches* m) {
+                  bool cached, double hint_radius, int threads, Matches* m) {
+  constexpr int kChunk = 256;
   const Sim3d pred_from_gt = gt_from_pred.Inverse();
   const int n = static_cast<int>(ids.size());
   m->distance.resize(n);
   m->point.resize(n);
   m->triangle.resize(n);
   if (cached) m->caches.resize(n);
-#pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
+#pragma omp parallel for schedule(dynamic, kChunk) num_threads(threads)
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d x = pred_from_gt * gt[ids[i]];
-    const ClosestPoint c = cached ? index.QueryNear(x, &m->caches[i]) : index.Query(x);
+    const Eigen::Vector3d& g = gt[ids[i]];
+    const Eigen::Vector3d x = pred_from_gt * g;
+    // m->triangle[i - 1] was written by this thread (same chunk).
+    const bool hint = !cached && i % kChunk != 0 && (g - gt[ids[i - 1]]).norm() <= hint_radius;
+    const ClosestPoint c = cached ? index.QueryNear(x, &m->caches[i])
+                           : hint ? index.Query(x, m->triangle[i - 1])
+                                  : index.Query(x);
     m->distance[i] = gt_from_pred.scale * c.distance;
     m->point[i] = gt_from_pred * c.point;
     m->triangle[i] = c.triangle;
@@ -187,8 +197,15 @@ FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
   const ClosestPointIndex index(ToDouble(pred_frame.vertices), pred_triangles);
 
   // 2. ICP (stopping rule in the header).
+  // Seeding from the previous point pays off for mesh neighbours (vertex orders are mostly
+  // spatially coherent): within twice the mean GT edge length.
+  double edge_sum = 0;
+  for (const Triangle& tri : gt_triangles) {
+    for (int k = 0; k < 3; ++k) edge_sum += (gt[tri[k]] - gt[tri[(k + 1) % 3]]).norm();
+  }
+  const double hint_radius = 2 * edge_sum / (3.0 * std::max<size_t>(gt_triangles.size(), 1));
   Matches m;
-  QueryMatches(index, T, gt, align_ids, true, threads, &m);
+  QueryMatches(index, T, gt, align_ids, true, hint_radius, threads, &m);
   double msd = MeanSquared(m.distance);
   if (opt.alignment == CdAlignment::kNone) {
     r.converged = true;
@@ -198,7 +215,7 @@ FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
                                              fmt::format("frame {}: ICP iteration {}", name, k))
                               .target_from_source;
       T = delta * T;
-      QueryMatches(index, T, gt, align_ids, true, threads, &m);
+      QueryMatches(index, T, gt, align_ids, true, hint_radius, threads, &m);
       const double next = MeanSquared(m.distance);
       r.iterations = k;
       const bool stop = msd - next <= opt.tolerance * msd;
@@ -226,7 +243,7 @@ FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
     if (!done[i]) rest.push_back(i);
   }
   Matches mr;
-  QueryMatches(index, T, gt, rest, false, threads, &mr);
+  QueryMatches(index, T, gt, rest, false, hint_radius, threads, &mr);
   for (size_t i = 0; i < rest.size(); ++i) {
     out.distances[rest[i]] = mr.distance[i];
     triangle_of[rest[i]] = mr.triangle[i];

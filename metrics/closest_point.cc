@@ -55,16 +55,90 @@ TrianglePoint DegenerateTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d
 
 }  // namespace
 
-TrianglePoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                     const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a;
-  if (ab.cross(ac).squaredNorm() <= 1e-12 * ab.squaredNorm() * ac.squaredNorm()) {
-    return DegenerateTriangle(p, a, b, c);
+namespace {
+
+// Ericson's tests for vertex X (= B or C) and then edge AX, in his order. The two calls are
+// mirror images (B <-> C): ax = X - A, ay = the other edge from A, x_ap = ax . (p - A),
+// y_ap = ay . (p - A), x_xp = ax . (p - X), y_xp = ay . (p - X); k = 1 for B, 2 for C. Sets
+// *area (Ericson's vc for B, vb for C; the face test needs both) and returns true with *r
+// filled if p is in one of the two regions.
+bool VertexOrEdgeRegion(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
+                        const Eigen::Vector3d& ax, double x_ap, double y_ap, double x_xp,
+                        double y_xp, int k, TriangleRegion vertex, TriangleRegion edge,
+                        double* area, TrianglePoint* r) {
+  if (x_xp >= 0 && y_xp <= x_xp) {
+    r->point = x;
+    r->bary.setZero();
+    r->bary[k] = 1;
+    r->region = vertex;
+    return true;
   }
+  *area = x_ap * y_xp - x_xp * y_ap;
+  if (*area <= 0 && x_ap >= 0 && x_xp <= 0) {
+    const double t = x_ap / (x_ap - x_xp);
+    r->point = a + t * ax;
+    r->bary.setZero();
+    r->bary[0] = 1 - t;
+    r->bary[k] = t;
+    r->region = edge;
+    return true;
+  }
+  return false;
+}
+
+// A triangle with the quantities of the point-triangle routine that do not depend on p,
+// computed once per triangle by exactly the expressions the routine would use (so the results
+// are bitwise those of computing them per query).
+struct alignas(64) PreparedTriangle {
+  // The face-region shortcut reads the first 96 bytes only (two cache lines).
+  Eigen::Vector3d a, ab, ac;
+  // The inverse of the Gram matrix [ab.ab ab.ac; ab.ac ac.ac] (g00, g01, g11) for the face-region
+  // shortcut below, used when `well_shaped`.
+  double g00, g01, g11;
+  Eigen::Vector3d b, c;
+  bool degenerate, well_shaped;
+};
+
+PreparedTriangle Prepare(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                         const Eigen::Vector3d& c) {
+  PreparedTriangle t{a, b - a, c - a, 0, 0, 0, b, c, false, false};
+  // Near-zero area relative to the edges (sin^2 of the angle at A <= 1e-12): the face region is
+  // meaningless and the closest point is that of the edges.
+  const double aa = t.ab.squaredNorm(), cc = t.ac.squaredNorm();
+  const double det = t.ab.cross(t.ac).squaredNorm();  // Gram determinant, without cancellation
+  t.degenerate = det <= 1e-12 * aa * cc;
+  // The shortcut's (v, w) lose ~1e-16 / sin^2(A) relative accuracy: only for sin^2(A) > 1e-6
+  // (A > 0.06 degrees); slivers take Ericson's tests.
+  t.well_shaped = det > 1e-6 * aa * cc;
+  if (t.well_shaped) {
+    t.g00 = cc / det;
+    t.g01 = -t.ab.dot(t.ac) / det;
+    t.g11 = aa / det;
+  }
+  return t;
+}
+
+// The routine of ClosestPointOnTriangle; inline so that the query loops below avoid a call.
+inline TrianglePoint ClosestPointPrepared(const Eigen::Vector3d& p, const PreparedTriangle& t) {
+  const Eigen::Vector3d &a = t.a, &b = t.b, &c = t.c, &ab = t.ab, &ac = t.ac;
+  if (t.degenerate) return DegenerateTriangle(p, a, b, c);
   TrianglePoint r;
-  // Ericson, Real-Time Collision Detection, 5.1.5 (ClosestPtPointTriangle).
   const Eigen::Vector3d ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  // The common case first (about 9 in 10 ICP queries, ~1/3 of the work of the region tests):
+  // the orthogonal projection a + v ab + w ac, (v, w) = Gram^-1 (d1, d2), lies in the triangle,
+  // so it is the closest point. It agrees with Ericson's face formula up to rounding; points
+  // outside (or on the boundary) go through his region tests.
+  if (t.well_shaped) {
+    const double v = t.g00 * d1 + t.g01 * d2, w = t.g01 * d1 + t.g11 * d2;
+    if (v > 0 && w > 0 && v + w < 1) {
+      r.point = a + v * ab + w * ac;
+      r.bary = {1 - v - w, v, w};
+      r.region = TriangleRegion::kFace;
+      return r;
+    }
+  }
+  // Ericson, Real-Time Collision Detection, 5.1.5 (ClosestPtPointTriangle).
   if (d1 <= 0 && d2 <= 0) {
     r.point = a;
     r.bary = {1, 0, 0};
@@ -73,34 +147,15 @@ TrianglePoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vect
   }
   const Eigen::Vector3d bp = p - b;
   const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) {
-    r.point = b;
-    r.bary = {0, 1, 0};
-    r.region = TriangleRegion::kVertexB;
-    return r;
-  }
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const double v = d1 / (d1 - d3);
-    r.point = a + v * ab;
-    r.bary = {1 - v, v, 0};
-    r.region = TriangleRegion::kEdgeAB;
+  double vc, vb;
+  if (VertexOrEdgeRegion(a, b, ab, d1, d2, d3, d4, 1, TriangleRegion::kVertexB,
+                         TriangleRegion::kEdgeAB, &vc, &r)) {
     return r;
   }
   const Eigen::Vector3d cp = p - c;
   const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) {
-    r.point = c;
-    r.bary = {0, 0, 1};
-    r.region = TriangleRegion::kVertexC;
-    return r;
-  }
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const double w = d2 / (d2 - d6);
-    r.point = a + w * ac;
-    r.bary = {1 - w, 0, w};
-    r.region = TriangleRegion::kEdgeCA;
+  if (VertexOrEdgeRegion(a, c, ac, d2, d1, d6, d5, 2, TriangleRegion::kVertexC,
+                         TriangleRegion::kEdgeCA, &vb, &r)) {
     return r;
   }
   const double va = d3 * d6 - d5 * d4;
@@ -117,6 +172,13 @@ TrianglePoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vect
   r.bary = {1 - v - w, v, w};
   r.region = TriangleRegion::kFace;
   return r;
+}
+
+}  // namespace
+
+TrianglePoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                     const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  return ClosestPointPrepared(p, Prepare(a, b, c));
 }
 
 namespace {
@@ -147,10 +209,28 @@ RTCDevice SharedDevice() {
 
 struct QueryState {
   // Per triangle (centroid, radius) of a sphere holding it: a cheap lower bound of the distance.
+  QueryState(const std::vector<Eigen::Vector4d>& spheres_, const PreparedTriangle* prepared_,
+             const Eigen::Vector3d& p_, double extent)
+      : spheres(&spheres_),
+        prepared(prepared_),
+        p(p_),
+        margin(1e-6 * (extent + p_.cwiseAbs().maxCoeff())) {}
+
+  // One Embree point query of radius Radius(radius) around p with `callback`.
+  void Run(RTCScene scene, double radius, RTCPointQueryFunction callback) {
+    RTCPointQuery query;
+    query.x = static_cast<float>(p.x());
+    query.y = static_cast<float>(p.y());
+    query.z = static_cast<float>(p.z());
+    query.time = 0;
+    query.radius = Radius(radius);
+    RTCPointQueryContext context;
+    rtcInitPointQueryContext(&context);
+    rtcPointQuery(scene, &query, &context, callback, this);
+  }
+
   const std::vector<Eigen::Vector4d>* spheres;
-  const std::vector<Eigen::Vector3d>* vertices;
-  const std::vector<Triangle>* triangles;
-  const Eigen::Vector3d* corners;  // A, B, C of each triangle, contiguous (cache-friendly)
+  const PreparedTriangle* prepared;
   Eigen::Vector3d p;
   double margin;  // absolute radius margin for float rounding of the BVH and the query point
   TrianglePoint best;
@@ -158,9 +238,9 @@ struct QueryState {
   uint32_t best_triangle = kNoTriangle;
 
   // Tests triangle f; keeps the closer (ties: the smaller id). Returns the distance to f.
-  double Visit(uint32_t f) {
-    const Eigen::Vector3d* c = corners + 3 * size_t{f};
-    const TrianglePoint q = ClosestPointOnTriangle(p, c[0], c[1], c[2]);
+  double Visit(uint32_t f, Eigen::Vector3d* point = nullptr) {
+    const TrianglePoint q = ClosestPointPrepared(p, prepared[f]);
+    if (point != nullptr) *point = q.point;
     const double d2 = (p - q.point).squaredNorm();
     if (d2 < best_d2 || (d2 == best_d2 && f < best_triangle)) {
       best_d2 = d2;
@@ -174,7 +254,8 @@ struct QueryState {
 
   // QueryNear's collection: every triangle within `collect_radius` (exact), and the best.
   double collect_radius = -1;
-  std::vector<uint32_t>* collected = nullptr;
+  double direction_min = 0;  // the smallest distance with a usable gradient
+  std::vector<ClosestPointIndex::NearTriangle>* collected = nullptr;
 };
 
 bool CollectCallback(RTCPointQueryFunctionArguments* args) {
@@ -182,8 +263,16 @@ bool CollectCallback(RTCPointQueryFunctionArguments* args) {
   const Eigen::Vector4d& s = (*state->spheres)[args->primID];
   const double lower = (state->p - s.head<3>()).norm() - s[3];
   if (lower > state->collect_radius * (1 + 1e-9)) return false;
-  if (state->Visit(args->primID) <= state->collect_radius) {
-    state->collected->push_back(args->primID);
+  Eigen::Vector3d q;
+  const double d = state->Visit(args->primID, &q);
+  if (d <= state->collect_radius) {
+    // The unit gradient of dist(., triangle) at the centre, where it is well determined.
+    // NaN (no usable gradient) makes the bound test false: the triangle is tested exactly.
+    const bool has = d >= state->direction_min && state->prepared[args->primID].well_shaped;
+    const Eigen::Vector3f direction =
+        has ? Eigen::Vector3f(((state->p - q) / d).cast<float>())
+            : Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+    state->collected->push_back({d, {direction.x(), direction.y(), direction.z()}, args->primID});
   }
   return false;
 }
@@ -212,9 +301,10 @@ struct ClosestPointIndex::Impl {
   // The triangles around each vertex (CSR): vertex v's are ring[ring_begin[v] .. ring_begin[v+1]).
   std::vector<uint32_t> ring_begin, ring;
   std::vector<Eigen::Vector4d> spheres;
-  std::vector<Eigen::Vector3d> corners;
+  std::vector<PreparedTriangle> prepared;
   std::unique_ptr<KdTree> kdtree;
   double extent = 0;       // max |coordinate| of the vertices
+  double diagonal = 0;     // of the bounding box
   double near_margin = 0;  // QueryNear's radius slack: 1e-3 of the bounding-box diagonal
 
   ~Impl() {
@@ -237,7 +327,8 @@ ClosestPointIndex::ClosestPointIndex(std::vector<Eigen::Vector3d> vertices,
     lo = lo.cwiseMin(v);
     hi = hi.cwiseMax(v);
   }
-  impl_->near_margin = 1e-3 * (hi - lo).norm();
+  impl_->diagonal = (hi - lo).norm();
+  impl_->near_margin = 1e-3 * impl_->diagonal;
   std::vector<char> used(vertices_.size(), 0);
   for (size_t f = 0; f < triangles_.size(); ++f) {
     for (uint32_t v : triangles_[f]) {
@@ -254,9 +345,9 @@ ClosestPointIndex::ClosestPointIndex(std::vector<Eigen::Vector3d> vertices,
       impl_->cloud_vertex.push_back(static_cast<uint32_t>(i));
     }
   }
-  impl_->corners.resize(3 * triangles_.size());
-  for (size_t f = 0; f < triangles_.size(); ++f) {
-    for (int k = 0; k < 3; ++k) impl_->corners[3 * f + k] = vertices_[triangles_[f][k]];
+  impl_->prepared.reserve(triangles_.size());
+  for (const Triangle& t : triangles_) {
+    impl_->prepared.push_back(Prepare(vertices_[t[0]], vertices_[t[1]], vertices_[t[2]]));
   }
   impl_->spheres.resize(triangles_.size());
   for (size_t f = 0; f < triangles_.size(); ++f) {
@@ -283,6 +374,7 @@ ClosestPointIndex::ClosestPointIndex(std::vector<Eigen::Vector3d> vertices,
 
   RTCDevice device = SharedDevice();
   impl_->scene = rtcNewScene(device);
+  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_LOW);
   RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
   float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
       geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), vertices_.size()));
@@ -295,6 +387,7 @@ ClosestPointIndex::ClosestPointIndex(std::vector<Eigen::Vector3d> vertices,
   for (size_t f = 0; f < triangles_.size(); ++f) {
     for (int k = 0; k < 3; ++k) ib[3 * f + k] = triangles_[f][k];
   }
+  rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_LOW);
   rtcCommitGeometry(geometry);
   rtcAttachGeometry(impl_->scene, geometry);
   rtcReleaseGeometry(geometry);
@@ -326,97 +419,105 @@ ClosestPoint ClosestPointIndex::Query(const Eigen::Vector3d& p) const {
 }
 
 ClosestPoint ClosestPointIndex::Query(const Eigen::Vector3d& p, uint32_t hint_triangle) const {
-  const Triangle& t = triangles_.at(hint_triangle);
-  const TrianglePoint q =
-      ClosestPointOnTriangle(p, vertices_[t[0]], vertices_[t[1]], vertices_[t[2]]);
-  return QueryWithRadius(p, (p - q.point).norm());
+  if (hint_triangle >= triangles_.size()) {
+    throw std::out_of_range(
+        fmt::format("closest point: hint triangle {} of {}", hint_triangle, triangles_.size()));
+  }
+  return QueryWithRadius(p, TriangleDistance(p, hint_triangle));
 }
 
 double ClosestPointIndex::TriangleDistance(const Eigen::Vector3d& p, uint32_t f) const {
-  const Triangle& t = triangles_[f];
-  return (p - ClosestPointOnTriangle(p, vertices_[t[0]], vertices_[t[1]], vertices_[t[2]]).point)
-      .norm();
+  return (p - ClosestPointPrepared(p, impl_->prepared[f]).point).norm();
 }
 
 ClosestPoint ClosestPointIndex::QueryNear(const Eigen::Vector3d& p, NearCache* cache) const {
   if (!p.allFinite()) throw InputError("closest point: the query point is not finite");
-  QueryState state;
-  state.spheres = &impl_->spheres;
-  state.corners = impl_->corners.data();
-  state.vertices = &vertices_;
-  state.triangles = &triangles_;
-  state.p = p;
-  state.margin = 1e-6 * (impl_->extent + p.cwiseAbs().maxCoeff());
-  double upper_bound;
-  bool hit = false;
+  double upper_bound;  // of dist(p, mesh)
   if (cache->radius >= 0) {
-    upper_bound = state.Visit(cache->last);
-    // The 1e-12 keeps the containment argument valid under the rounding of the distances.
-    if ((p - cache->centre).norm() + upper_bound <= cache->radius * (1 - 1e-12)) {
-      hit = true;
-      for (uint32_t f : cache->triangles) {
-        if (f == cache->last) continue;
-        const Eigen::Vector4d& s = impl_->spheres[f];
-        const double lower = (p - s.head<3>()).norm() - s[3];
-        if (lower > 0 && lower * lower > state.best_d2 * (1 + 1e-9)) continue;
-        state.Visit(f);
+    // The ICP hot path, kept free of the general query machinery.
+    const PreparedTriangle* prepared = impl_->prepared.data();
+    uint32_t best_triangle = cache->last;
+    TrianglePoint best = ClosestPointPrepared(p, prepared[best_triangle]);
+    double best_d2 = (p - best.point).squaredNorm();
+    double best_d = std::sqrt(best_d2);
+    // Every triangle within best_d of p lies within moved + best_d of the centre, hence in the
+    // list, if moved + best_d <= radius (tested squared, with the slack for rounding);
+    // dist(p, g) >= dist(centre, g) - moved, so the scan, in ascending dist(centre, g), stops
+    // at the first triangle that can neither be nearer than the best so far nor tie with it.
+    const double room = cache->radius - best_d - cache->slack;
+    const Eigen::Vector3d step = p - cache->centre;
+    const double moved2 = step.squaredNorm();
+    if (room >= 0 && moved2 <= room * room) {
+      const double moved = std::sqrt(moved2);
+      // Slack of the gradient bound: its error is ~2 |dq| + |dq| moved / dist(centre, g) for
+      // an error dq of the closest point on g, which direction_min and well_shaped keep tiny,
+      // plus 1e-7 moved for the float rounding of the gradient.
+      const double gradient_slack = cache->slack + 1e-3 * moved + 1e-8 * impl_->diagonal;
+      for (const NearTriangle& g : cache->triangles) {
+        if (g.distance - moved > best_d + cache->slack) break;
+        if (g.triangle == cache->last) continue;
+        // dist(., g) is convex (g is): dist(p, g) >= dist(centre, g) + gradient . (p - centre).
+        const double along =
+            g.direction[0] * step.x() + g.direction[1] * step.y() + g.direction[2] * step.z();
+        if (g.distance + along > best_d + gradient_slack) {
+          continue;
+        }
+        const TrianglePoint q = ClosestPointPrepared(p, prepared[g.triangle]);
+        const double d2 = (p - q.point).squaredNorm();
+        if (d2 < best_d2 || (d2 == best_d2 && g.triangle < best_triangle)) {
+          best_d2 = d2;
+          best_d = std::sqrt(d2);
+          best = q;
+          best_triangle = g.triangle;
+        }
       }
+      cache->last = best_triangle;
+      return {best.point, best_triangle, best.bary, best_d};
     }
+    upper_bound = best_d;
   } else {
     upper_bound = SeedBound(p);
   }
-  if (!hit) {
-    cache->centre = p;
-    cache->radius = upper_bound + impl_->near_margin;
-    cache->triangles.clear();
-    state.collect_radius = cache->radius;
-    state.collected = &cache->triangles;
-    RTCPointQuery query;
-    query.x = static_cast<float>(p.x());
-    query.y = static_cast<float>(p.y());
-    query.z = static_cast<float>(p.z());
-    query.time = 0;
-    query.radius = state.Radius(cache->radius);
-    RTCPointQueryContext context;
-    rtcInitPointQueryContext(&context);
-    rtcPointQuery(impl_->scene, &query, &context, CollectCallback, &state);
-    if (state.best_triangle == kNoTriangle ||
-        state.best_d2 > upper_bound * upper_bound * (1 + 1e-9)) {
-      // Not reached (the ball holds a triangle within upper_bound); never return a wrong answer.
-      cache->radius = -1;
-      return Query(p);
-    }
+  return RebuildNear(p, upper_bound, cache);
+}
+
+ClosestPoint ClosestPointIndex::RebuildNear(const Eigen::Vector3d& p, double upper_bound,
+                                            NearCache* cache) const {
+  // A ball query around p collecting every triangle within the new radius.
+  QueryState state(impl_->spheres, impl_->prepared.data(), p, impl_->extent);
+  const double magnitude = impl_->extent + p.cwiseAbs().maxCoeff();
+  // The margin trades the rebuild rate against the ball size; 1e-3 of the diagonal is the
+  // optimum on bench_chamfer (0.7e-3 to 3e-3 and radii growing with the drift cost more).
+  cache->centre = p;
+  cache->radius = upper_bound + impl_->near_margin;
+  // Far above the rounding of distances between points of this magnitude (~1e-16 relative;
+  // |p| <= |centre| + radius while the cache is used), far below any distance that matters.
+  cache->slack = 1e-10 * (magnitude + cache->radius);
+  cache->triangles.clear();
+  state.collect_radius = cache->radius;
+  state.direction_min = 1e-6 * impl_->diagonal;
+  state.collected = &cache->triangles;
+  state.Run(impl_->scene, cache->radius, CollectCallback);
+  if (state.best_triangle == kNoTriangle ||
+      state.best_d2 > upper_bound * upper_bound * (1 + 1e-9)) {
+    // Not reached (the ball holds a triangle within upper_bound); never return a wrong answer.
+    cache->radius = -1;
+    return Query(p);
   }
+  std::sort(cache->triangles.begin(), cache->triangles.end(),
+            [](const NearTriangle& x, const NearTriangle& y) {
+              return x.distance < y.distance ||
+                     (x.distance == y.distance && x.triangle < y.triangle);
+            });
   cache->last = state.best_triangle;
-  ClosestPoint result;
-  result.point = state.best.point;
-  result.triangle = state.best_triangle;
-  result.bary = state.best.bary;
-  result.distance = std::sqrt(state.best_d2);
-  return result;
+  return {state.best.point, state.best_triangle, state.best.bary, std::sqrt(state.best_d2)};
 }
 
 ClosestPoint ClosestPointIndex::QueryWithRadius(const Eigen::Vector3d& p,
                                                 double upper_bound) const {
-  QueryState state;
-  state.spheres = &impl_->spheres;
-  state.corners = impl_->corners.data();
-  state.vertices = &vertices_;
-  state.triangles = &triangles_;
-  state.p = p;
-  state.margin = 1e-6 * (impl_->extent + p.cwiseAbs().maxCoeff());
   if (!p.allFinite()) throw InputError("closest point: the query point is not finite");
-  {
-    RTCPointQuery query;
-    query.x = static_cast<float>(p.x());
-    query.y = static_cast<float>(p.y());
-    query.z = static_cast<float>(p.z());
-    query.time = 0;
-    query.radius = state.Radius(upper_bound);
-    RTCPointQueryContext context;
-    rtcInitPointQueryContext(&context);
-    rtcPointQuery(impl_->scene, &query, &context, PointQueryCallback, &state);
-  }
+  QueryState state(impl_->spheres, impl_->prepared.data(), p, impl_->extent);
+  state.Run(impl_->scene, upper_bound, PointQueryCallback);
   if (state.best_triangle == kNoTriangle) {
     // Not reached for a finite query (the radius bounds the distance); kept so that no input
     // can produce an unset answer.

@@ -7,13 +7,16 @@
 // computed in double. Ties between triangles at the same distance go to the smallest triangle id,
 // so the answer does not depend on the BVH traversal order or on the search radius seed.
 //
-// Search: Embree 3's rtcPointQuery over a BVH of the triangles, with our own point-triangle
+// Search: Embree 3's rtcPointQuery over a BVH of the triangles (built with
+// RTC_BUILD_QUALITY_LOW: 4x faster to build here, queries as fast), with our own point-triangle
 // routine in the callback (Debian's Embree ships no closest-point helper). The initial radius is
 // an upper bound of the distance: the distance to the nearest vertex used by a triangle
-// (nanoflann KD-tree), or the distance to a hint triangle (e.g. the previous ICP iteration's
-// answer), inflated by a margin that covers the float rounding of the BVH. Candidates whose
-// bounding sphere is strictly farther than the best so far are skipped before the exact test.
-// Cost (bench_chamfer, one core): ~3 ms to index 10k triangles, ~0.7 us per fresh query.
+// (nanoflann KD-tree) and its triangles, or the distance to a hint triangle (e.g. the answer for
+// a neighbouring point), inflated by a margin that covers the float rounding of the BVH.
+// Candidates whose bounding sphere is strictly farther than the best so far are skipped before
+// the exact test. QueryNear (the ICP loop) avoids the BVH for points that moved little.
+// Cost (bench_chamfer, one core, shared machine): ~1.2 ms to index 10k triangles, ~0.7 us per
+// fresh query, ~50 ns per QueryNear hit.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -33,10 +36,14 @@ struct TrianglePoint {
   TriangleRegion region = TriangleRegion::kFace;
 };
 
-// Closest point of triangle ABC to p. Ericson's region method; for a degenerate (zero-area, or
-// near-zero relative to its edges: |AB x AC|^2 <= 1e-20 |AB|^2 |AC|^2) triangle the face region
-// is meaningless, and the answer is the closest point of its three edges (a segment of zero
-// length being its end point), which is exact for a segment or a point.
+// Closest point of triangle ABC to p. Ericson's region method, preceded by a shortcut for the
+// common face case: if the orthogonal projection A + v AB + w AC of p onto the plane
+// ((v, w) from the inverse Gram matrix of AB, AC) has v > 0, w > 0, v + w < 1, it is the answer
+// (the same point as Ericson's face formula up to rounding, ~1e-16 relative); the shortcut is
+// only taken when |AB x AC|^2 > 1e-6 |AB|^2 |AC|^2, where (v, w) are accurate. For a degenerate
+// (zero-area, or near-zero relative to its edges: |AB x AC|^2 <= 1e-12 |AB|^2 |AC|^2) triangle
+// the face region is meaningless, and the answer is the closest point of its three edges (a
+// segment of zero length being its end point), which is exact for a segment or a point.
 TrianglePoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
                                      const Eigen::Vector3d& b, const Eigen::Vector3d& c);
 
@@ -61,18 +68,28 @@ class ClosestPointIndex {
   // Same answer; seeds the radius with the distance to hint_triangle (must be a valid id).
   ClosestPoint Query(const Eigen::Vector3d& p, uint32_t hint_triangle) const;
 
+  // A triangle, its exact distance from NearCache::centre and the unit gradient of the
+  // distance to it there ((centre - closest point) / distance, in float; NaN where the
+  // distance is too small for it to be accurate). 24 bytes: the lists stay in cache.
+  struct NearTriangle {
+    double distance;
+    float direction[3];
+    uint32_t triangle;
+  };
   // Per-query-point state of QueryNear: a ball (centre, radius) around an earlier query and every
-  // triangle within distance `radius` of the centre (exact point-triangle distances).
+  // triangle within distance `radius` of the centre, ascending by (distance, id).
   struct NearCache {
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();
     double radius = -1;  // < 0: empty
+    double slack = 0;    // absolute allowance for rounding in the bound tests
     uint32_t last = 0;   // the triangle of the previous answer
-    std::vector<uint32_t> triangles;
+    std::vector<NearTriangle> triangles;
   };
   // Same answer as Query(p) (exact, same tie rule), for a point that moves little between calls
-  // (ICP). With u = dist(p, last): if |p - centre| + u <= radius, every triangle within u of p
-  // (the answer among them) is in the list, which is scanned; otherwise the cache is rebuilt
-  // around p with radius u + 1e-3 * (bounding-box diagonal).
+  // (ICP). With u = dist(p, last) and m = |p - centre|: if m + u <= radius, every triangle within
+  // u of p is in the list, and since dist(p, g) >= dist(centre, g) - m only its head (up to
+  // dist(centre, g) - m > best so far) is tested, typically 1-2 triangles; otherwise the cache is
+  // rebuilt around p with radius u + 1e-3 * (bounding-box diagonal) by a ball query.
   ClosestPoint QueryNear(const Eigen::Vector3d& p, NearCache* cache) const;
 
   const std::vector<Eigen::Vector3d>& Vertices() const { return vertices_; }
@@ -80,6 +97,8 @@ class ClosestPointIndex {
 
  private:
   ClosestPoint QueryWithRadius(const Eigen::Vector3d& p, double upper_bound) const;
+  // QueryNear's cache miss: collects the triangles around p afresh.
+  ClosestPoint RebuildNear(const Eigen::Vector3d& p, double upper_bound, NearCache* cache) const;
   double SeedBound(const Eigen::Vector3d& p) const;
   double TriangleDistance(const Eigen::Vector3d& p, uint32_t f) const;
 

@@ -451,6 +451,19 @@ TEST_CASE("ICP converges from 20 degrees of initial misalignment") {
   CHECK(RotationAngleDeg(f.gt_from_pred.rotation) < 0.2);
   CHECK(std::abs(f.gt_from_pred.scale - 1) < 1e-3);
   CHECK(run.Region("face").cd->mean < 0.05);
+  // The flag at the cap: the run that stops at re-estimation K is converged with a cap of K
+  // (the stop test of the last allowed re-estimation counts) and not with K - 1.
+  options.max_iterations = f.iterations;
+  const Run at_cap =
+      Evaluate(gt, {Frame(gt.vertices)}, gt.triangles, {Frame(pred)}, pred_topo, options, kRegions);
+  CHECK(at_cap.result.frames[0].converged);
+  CHECK(at_cap.result.frames[0].iterations == f.iterations);
+  CHECK(at_cap.result.frames[0].final_msd == f.final_msd);
+  options.max_iterations = f.iterations - 1;
+  const Run below_cap =
+      Evaluate(gt, {Frame(gt.vertices)}, gt.triangles, {Frame(pred)}, pred_topo, options, kRegions);
+  CHECK_FALSE(below_cap.result.frames[0].converged);
+  CHECK(below_cap.result.frames[0].iterations == f.iterations - 1);
   // The iteration cap: with 2 re-estimations the result is not converged and is still off.
   options.max_iterations = 2;
   const Run capped =

@@ -172,6 +172,61 @@ TEST_CASE("mesh closest point equals brute force, with and without hints, in par
   CHECK(index.Query({0, 0, 900}).distance == Approx(850.0).epsilon(1e-12));
 }
 
+// Bitwise equality of two answers (same triangle, same point, weights and distance).
+void CheckSameAnswer(const ClosestPoint& got, const ClosestPoint& expected) {
+  CHECK(got.triangle == expected.triangle);
+  CHECK(got.distance == expected.distance);
+  CHECK((got.point - expected.point).cwiseAbs().maxCoeff() == 0);
+  CHECK((got.bary - expected.bary).cwiseAbs().maxCoeff() == 0);
+}
+
+TEST_CASE("radius-seeded queries return the unseeded answer, bitwise, on random queries") {
+  // A bumpy (non-convex) sphere far from the origin, like a prediction in camera coordinates.
+  std::vector<V> v;
+  std::vector<Triangle> t;
+  Sphere(50, 24, 36, &v, &t);
+  for (size_t i = 0; i < v.size(); ++i) {
+    v[i] *= 1 + 0.04 * std::sin(7.0 * i) + 0.02 * std::cos(3.1 * v[i].z());
+    v[i] += V(30, -20, 500);
+  }
+  const ClosestPointIndex index(v, t);
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::uniform_int_distribution<uint32_t> any_triangle(0, t.size() - 1);
+  for (int i = 0; i < 600; ++i) {
+    const double scale = i < 200 ? 45 : i < 500 ? 56 : 300;  // inside, near the surface, far
+    const V p = V(30, -20, 500) + scale * V(u(rng), u(rng), u(rng));
+    const ClosestPoint plain = index.Query(p);
+    // Brute force with the index's rule: the smallest squared distance, ties to the smaller id
+    // (two triangles sharing the closest edge point can differ in its last bit).
+    uint32_t brute = 0;
+    double brute_d2 = INFINITY;
+    for (uint32_t f = 0; f < t.size(); ++f) {
+      const double d2 =
+          (p - ClosestPointOnTriangle(p, v[t[f][0]], v[t[f][1]], v[t[f][2]]).point).squaredNorm();
+      if (d2 < brute_d2) {
+        brute_d2 = d2;
+        brute = f;
+      }
+    }
+    REQUIRE(plain.triangle == brute);
+    REQUIRE(plain.distance == std::sqrt(brute_d2));
+    // The tightest seed (the answer's own distance: the radius equals the result), a random
+    // one, and the cached ICP query of a point drifting away in steps of 1e-4 to 2 units.
+    CheckSameAnswer(index.Query(p, plain.triangle), plain);
+    CheckSameAnswer(index.Query(p, any_triangle(rng)), plain);
+    ClosestPointIndex::NearCache cache;
+    CheckSameAnswer(index.QueryNear(p, &cache), plain);
+    V x = p;
+    const V drift = V(u(rng), u(rng), u(rng)).normalized();
+    for (int k = 0; k < 12; ++k) {
+      const double step = k < 4 ? 1e-4 : k < 8 ? 0.05 : 2.0;
+      x += step * (drift + 0.3 * V(u(rng), u(rng), u(rng)));
+      CheckSameAnswer(index.QueryNear(x, &cache), index.Query(x));
+    }
+  }
+}
+
 TEST_CASE("point-to-surface, not point-to-vertex, on a coarse plane") {
   // Two triangles spanning [0, 100]^2 at z = 0.
   const std::vector<V> v = {{0, 0, 0}, {100, 0, 0}, {100, 100, 0}, {0, 100, 0}};
