@@ -58,4 +58,26 @@ AlignmentFit EstimateSimilarity(const std::vector<Eigen::Vector3d>& source,
                                 const std::vector<Eigen::Vector3d>& target, bool with_scale,
                                 const std::string& context);
 
+// The target side of many fits onto one target set (the ICP re-estimations onto the alignment
+// set, SPEC 3.3): its mean, centred points and covariance, computed once. Throws InputError
+// (prefixed by `context`) for fewer than 3 points, a non-finite point or a degenerate spread.
+class SimilarityTarget {
+ public:
+  SimilarityTarget(const std::vector<Eigen::Vector3d>& points, const std::string& context);
+
+ private:
+  friend AlignmentFit EstimateSimilarity(const std::vector<Eigen::Vector3d>& source,
+                                         const SimilarityTarget& target, bool with_scale,
+                                         const std::string& context);
+  Eigen::Vector3d mean_;
+  std::vector<Eigen::Vector3d> centred_;
+  Eigen::Matrix3d covariance_;
+};
+
+// The same fit (bitwise the same result) as EstimateSimilarity(source, points, ...) with the
+// points of `target`; only the source-side checks remain.
+AlignmentFit EstimateSimilarity(const std::vector<Eigen::Vector3d>& source,
+                                const SimilarityTarget& target, bool with_scale,
+                                const std::string& context);
+
 }  // namespace ssme

@@ -12,6 +12,7 @@
 #include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <stdexcept>
 
 #include "core/error.h"
@@ -210,8 +211,10 @@ FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
   if (opt.alignment == CdAlignment::kNone) {
     r.converged = true;
   } else {
+    std::optional<SimilarityTarget> target;  // the alignment set, for every re-estimation
     for (int k = 1; k <= opt.max_iterations; ++k) {
-      const Sim3d delta = EstimateSimilarity(m.point, align_gt, with_scale,
+      if (!target) target.emplace(align_gt, fmt::format("frame {}: ICP", name));
+      const Sim3d delta = EstimateSimilarity(m.point, *target, with_scale,
                                              fmt::format("frame {}: ICP iteration {}", name, k))
                               .target_from_source;
       T = delta * T;

@@ -118,27 +118,13 @@ PreparedTriangle Prepare(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
   return t;
 }
 
-// The routine of ClosestPointOnTriangle; inline so that the query loops below avoid a call.
-inline TrianglePoint ClosestPointPrepared(const Eigen::Vector3d& p, const PreparedTriangle& t) {
+// Ericson, Real-Time Collision Detection, 5.1.5 (ClosestPtPointTriangle), given
+// d1 = ab . (p - a) and d2 = ac . (p - a). Out of line: the inlined caller handles the common
+// face case.
+[[gnu::noinline]] TrianglePoint EricsonRegions(const Eigen::Vector3d& p, const PreparedTriangle& t,
+                                               double d1, double d2) {
   const Eigen::Vector3d &a = t.a, &b = t.b, &c = t.c, &ab = t.ab, &ac = t.ac;
-  if (t.degenerate) return DegenerateTriangle(p, a, b, c);
   TrianglePoint r;
-  const Eigen::Vector3d ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  // The common case first (about 9 in 10 ICP queries, ~1/3 of the work of the region tests):
-  // the orthogonal projection a + v ab + w ac, (v, w) = Gram^-1 (d1, d2), lies in the triangle,
-  // so it is the closest point. It agrees with Ericson's face formula up to rounding; points
-  // outside (or on the boundary) go through his region tests.
-  if (t.well_shaped) {
-    const double v = t.g00 * d1 + t.g01 * d2, w = t.g01 * d1 + t.g11 * d2;
-    if (v > 0 && w > 0 && v + w < 1) {
-      r.point = a + v * ab + w * ac;
-      r.bary = {1 - v - w, v, w};
-      r.region = TriangleRegion::kFace;
-      return r;
-    }
-  }
-  // Ericson, Real-Time Collision Detection, 5.1.5 (ClosestPtPointTriangle).
   if (d1 <= 0 && d2 <= 0) {
     r.point = a;
     r.bary = {1, 0, 0};
@@ -172,6 +158,29 @@ inline TrianglePoint ClosestPointPrepared(const Eigen::Vector3d& p, const Prepar
   r.bary = {1 - v - w, v, w};
   r.region = TriangleRegion::kFace;
   return r;
+}
+
+// The routine of ClosestPointOnTriangle, inlined into the query loops.
+[[gnu::always_inline]] inline TrianglePoint ClosestPointPrepared(const Eigen::Vector3d& p,
+                                                                 const PreparedTriangle& t) {
+  if (t.degenerate) return DegenerateTriangle(p, t.a, t.b, t.c);
+  const Eigen::Vector3d ap = p - t.a;
+  const double d1 = t.ab.dot(ap), d2 = t.ac.dot(ap);
+  // The common case first (about 9 in 10 ICP queries, ~1/3 of the work of the region tests):
+  // the orthogonal projection a + v ab + w ac, (v, w) = Gram^-1 (d1, d2), lies in the triangle,
+  // so it is the closest point. It agrees with Ericson's face formula up to rounding; points
+  // outside (or on the boundary) go through his region tests.
+  if (t.well_shaped) {
+    const double v = t.g00 * d1 + t.g01 * d2, w = t.g01 * d1 + t.g11 * d2;
+    if (v > 0 && w > 0 && v + w < 1) {
+      TrianglePoint r;
+      r.point = t.a + v * t.ab + w * t.ac;
+      r.bary = {1 - v - w, v, w};
+      r.region = TriangleRegion::kFace;
+      return r;
+    }
+  }
+  return EricsonRegions(p, t, d1, d2);
 }
 
 }  // namespace

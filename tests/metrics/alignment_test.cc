@@ -101,6 +101,46 @@ TEST_CASE("collinear and coincident keypoints are rejected naming the context") 
   REQUIRE_THROWS_AS(EstimateSimilarity(good, line, true, "f"), InputError);
 }
 
+TEST_CASE("a precomputed target gives bitwise the same fit, and the same rejections") {
+  std::mt19937 rng(23);
+  std::normal_distribution<double> n(0, 1);
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<Eigen::Vector3d> x, y;
+    const Eigen::Matrix3d r = RandomRotation(rng);
+    for (int i = 0; i < 40 + trial; ++i) {
+      x.push_back(Eigen::Vector3d(30 * n(rng), 40 * n(rng), 10 * n(rng)) +
+                  Eigen::Vector3d(0, 0, 500));
+      y.push_back(1.1 * (r * x.back()) + Eigen::Vector3d(5, -3, 2) +
+                  0.5 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+    }
+    const SimilarityTarget target(y, "ICP");
+    for (bool with_scale : {true, false}) {
+      const AlignmentFit a = EstimateSimilarity(x, y, with_scale, "f");
+      const AlignmentFit b = EstimateSimilarity(x, target, with_scale, "f");
+      CHECK(a.target_from_source.scale == b.target_from_source.scale);
+      CHECK((a.target_from_source.rotation - b.target_from_source.rotation).cwiseAbs().maxCoeff() ==
+            0);
+      CHECK((a.target_from_source.translation - b.target_from_source.translation)
+                .cwiseAbs()
+                .maxCoeff() == 0);
+      CHECK(a.mean_squared_residual == b.mean_squared_residual);
+    }
+  }
+  std::vector<Eigen::Vector3d> line, good = FaceKeypoints();
+  for (int i = 0; i < 7; ++i) line.push_back(Eigen::Vector3d(1, 2, 3) * i);
+  REQUIRE_THROWS_WITH(SimilarityTarget(line, "frame 3: ICP"),
+                      Catch::Contains("frame 3: ICP") && Catch::Contains("collinear"));
+  REQUIRE_THROWS_AS(SimilarityTarget({good[0], good[1]}, "f"), InputError);
+  const SimilarityTarget target(good, "f");
+  REQUIRE_THROWS_WITH(EstimateSimilarity(line, target, true, "frame 3: ICP iteration 4"),
+                      Catch::Contains("iteration 4") && Catch::Contains("source"));
+  REQUIRE_THROWS_AS(EstimateSimilarity({good[0], good[1], good[2]}, target, true, "f"), InputError);
+  std::vector<Eigen::Vector3d> bad = good;
+  bad[5].x() = NAN;
+  REQUIRE_THROWS_WITH(EstimateSimilarity(bad, target, true, "f"),
+                      Catch::Contains("point pair 5 is not finite"));
+}
+
 TEST_CASE("a mirrored keypoint set is rejected, near-coplanar sign noise is not") {
   const std::vector<Eigen::Vector3d> x = FaceKeypoints();
   std::vector<Eigen::Vector3d> mirrored;
