@@ -5,6 +5,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 #include "core/error.h"
 
@@ -139,6 +140,54 @@ PinholeCamera HrnCamera(double focal, double center, double camera_distance, dou
   crop.cam_from_world.translation = Eigen::Vector3d(0, 0, camera_distance);
   CheckAffine(tform, where);
   return TransformPixels(crop, tform.inverse(), where);
+}
+
+PerFrameCameraConverter::PerFrameCameraConverter(std::map<std::string, Camera> cameras,
+                                                 std::string side_file, double vertex_scale)
+    : cameras_(std::move(cameras)), side_file_(std::move(side_file)), vertex_scale_(vertex_scale) {}
+
+MeshFrame PerFrameCameraConverter::Convert(std::vector<Eigen::Vector3f> vertices,
+                                           const std::string& frame,
+                                           const std::string& file) const {
+  const auto it = cameras_.find(frame);
+  if (it == cameras_.end()) {
+    throw InputError(fmt::format("{}: frame {} has no entry in {}", file, frame, side_file_));
+  }
+  if (vertex_scale_ != 1) {
+    for (Eigen::Vector3f& v : vertices) v = (vertex_scale_ * v.cast<double>()).cast<float>();
+  }
+  return MeshFrame{std::move(vertices), it->second};
+}
+
+std::string RequireSideFile(const AdapterContext& context, const std::string& name,
+                            const std::string& what) {
+  const std::string path = (std::filesystem::path(context.seq_dir) / name).string();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw InputError(fmt::format("{}: does not exist, but {} (frame {}) needs its {}", path,
+                                 context.present.front().second, context.present.front().first,
+                                 what));
+  }
+  return path;
+}
+
+const nlohmann::ordered_json& FramesObject(const nlohmann::ordered_json& json,
+                                           const std::string& path) {
+  const auto& frames = Member(json, "frames", path);
+  if (!frames.is_object()) throw InputError(fmt::format("{}: \"frames\" must be an object", path));
+  return frames;
+}
+
+const nlohmann::ordered_json& FrameEntry(const nlohmann::ordered_json& frames,
+                                         const std::string& frame, const std::string& mesh_file,
+                                         const std::string& path, const std::string& noun,
+                                         const std::string& fields) {
+  const auto it = frames.find(frame);
+  if (it == frames.end()) {
+    throw InputError(fmt::format("{}: frame {} has no {} in {} (\"frames\".\"{}\": {})", mesh_file,
+                                 frame, noun, path, frame, fields));
+  }
+  return *it;
 }
 
 }  // namespace adapter_internal

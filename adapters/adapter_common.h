@@ -5,6 +5,7 @@
 // in GT pixels (SPEC 5).
 
 #include <Eigen/Core>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -77,6 +78,37 @@ struct AdapterContext {
   // (frame name, mesh file) of every present frame, in GT order.
   std::vector<std::pair<std::string, std::string>> present;
 };
+
+// The converter of the adapters whose side file gives the camera of each frame: attaches the
+// frame's camera (InputError "<mesh>: frame F has no entry in <side_file>" for a frame without
+// one) and multiplies the vertices by vertex_scale (a unit conversion; 1 leaves them untouched).
+class PerFrameCameraConverter : public FrameConverter {
+ public:
+  PerFrameCameraConverter(std::map<std::string, Camera> cameras, std::string side_file,
+                          double vertex_scale = 1);
+  MeshFrame Convert(std::vector<Eigen::Vector3f> vertices, const std::string& frame,
+                    const std::string& file) const override;
+
+ private:
+  std::map<std::string, Camera> cameras_;
+  std::string side_file_;
+  double vertex_scale_;
+};
+
+// <seq_dir>/<name>, which must be a regular file, else InputError "<path>: does not exist, but
+// <mesh> (frame F) needs its <what>" naming the first present frame.
+std::string RequireSideFile(const AdapterContext& context, const std::string& name,
+                            const std::string& what);
+
+// The "frames" object of side file `path` (InputError if absent or not an object), and its entry
+// for `frame`: InputError "<mesh_file>: frame F has no <noun> in <path> ("frames"."F": <fields>)"
+// if there is none.
+const nlohmann::ordered_json& FramesObject(const nlohmann::ordered_json& json,
+                                           const std::string& path);
+const nlohmann::ordered_json& FrameEntry(const nlohmann::ordered_json& frames,
+                                         const std::string& frame, const std::string& mesh_file,
+                                         const std::string& path, const std::string& noun,
+                                         const std::string& fields);
 
 // Each factory reads the adapter's side files up front and throws InputError naming the file and
 // the frame when a present mesh has no camera / cams / crop entry.

@@ -14,28 +14,6 @@
 namespace ssme {
 namespace adapter_internal {
 
-namespace {
-
-class OrthoCropConverter : public FrameConverter {
- public:
-  explicit OrthoCropConverter(std::map<std::string, OrthographicCamera> cameras)
-      : cameras_(std::move(cameras)) {}
-
-  MeshFrame Convert(std::vector<Eigen::Vector3f> vertices, const std::string& frame,
-                    const std::string& file) const override {
-    const auto it = cameras_.find(frame);
-    if (it == cameras_.end()) {
-      throw InputError(fmt::format("{}: frame {} has no entry in cams.json", file, frame));
-    }
-    return MeshFrame{std::move(vertices), it->second};
-  }
-
- private:
-  std::map<std::string, OrthographicCamera> cameras_;
-};
-
-}  // namespace
-
 OrthographicCamera OrthoCropCamera(double s, double tx, double ty, const Eigen::Matrix3d& tform,
                                    double crop_size, double prescale) {
   // x_ndc = s (X + tx), y_ndc = -s (Y + ty), depth = -s Z; c = (ndc + 1) crop_size / 2;
@@ -54,37 +32,25 @@ OrthographicCamera OrthoCropCamera(double s, double tx, double ty, const Eigen::
 }
 
 std::unique_ptr<const FrameConverter> MakeOrthoCropConverter(const AdapterContext& context) {
-  const std::string path = (std::filesystem::path(context.seq_dir) / "cams.json").string();
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw InputError(fmt::format("{}: does not exist, but {} (frame {}) needs its cam and tform",
-                                 path, context.present.front().second,
-                                 context.present.front().first));
-  }
+  const std::string path = RequireSideFile(context, "cams.json", "cam and tform");
   const nlohmann::ordered_json json = ReadJsonFile(path);
   const auto& options = *context.options;
   const double prescale = options.contains("prescale") ? options.at("prescale").get<double>() : 1;
-  const auto& frames = Member(json, "frames", path);
-  if (!frames.is_object()) throw InputError(fmt::format("{}: \"frames\" must be an object", path));
-  std::map<std::string, OrthographicCamera> cameras;
+  const auto& frames = FramesObject(json, path);
+  std::map<std::string, Camera> cameras;
   for (const auto& [frame, mesh_file] : context.present) {
-    const auto it = frames.find(frame);
-    if (it == frames.end()) {
-      throw InputError(
-          fmt::format("{}: frame {} has no entry in {} (\"frames\".\"{}\": cam, "
-                      "tform, crop_size)",
-                      mesh_file, frame, path, frame));
-    }
+    const auto& entry =
+        FrameEntry(frames, frame, mesh_file, path, "entry", "cam, tform, crop_size");
     const std::string where = fmt::format("{}: frames.{}", path, frame);
-    const std::vector<double> cam = FlattenNumbers(Member(*it, "cam", where), 3, where + ".cam");
+    const std::vector<double> cam = FlattenNumbers(Member(entry, "cam", where), 3, where + ".cam");
     if (!(cam[0] > 0)) {
       throw InputError(fmt::format("{}.cam: scale s = {} must be positive", where, cam[0]));
     }
-    const Eigen::Matrix3d tform = Matrix3FromJson(Member(*it, "tform", where), where + ".tform");
+    const Eigen::Matrix3d tform = Matrix3FromJson(Member(entry, "tform", where), where + ".tform");
     CheckAffine(tform, where + ".tform");
     double crop_size = 0;
-    if (it->contains("crop_size")) {
-      crop_size = NumberFromJson(it->at("crop_size"), where + ".crop_size");
+    if (entry.contains("crop_size")) {
+      crop_size = NumberFromJson(entry.at("crop_size"), where + ".crop_size");
     } else if (json.contains("crop_size")) {
       crop_size = NumberFromJson(json.at("crop_size"), path + ": crop_size");
     } else {
@@ -93,7 +59,7 @@ std::unique_ptr<const FrameConverter> MakeOrthoCropConverter(const AdapterContex
     if (!(crop_size > 0)) throw InputError(fmt::format("{}: crop_size must be positive", where));
     cameras[frame] = OrthoCropCamera(cam[0], cam[1], cam[2], tform, crop_size, prescale);
   }
-  return std::make_unique<OrthoCropConverter>(std::move(cameras));
+  return std::make_unique<PerFrameCameraConverter>(std::move(cameras), "cams.json");
 }
 
 }  // namespace adapter_internal

@@ -12,35 +12,8 @@
 namespace ssme {
 namespace adapter_internal {
 
-namespace {
-
-class PerspectiveConverter : public FrameConverter {
- public:
-  explicit PerspectiveConverter(std::map<std::string, PinholeCamera> cameras)
-      : cameras_(std::move(cameras)) {}
-
-  MeshFrame Convert(std::vector<Eigen::Vector3f> vertices, const std::string& frame,
-                    const std::string& file) const override {
-    const auto it = cameras_.find(frame);
-    if (it == cameras_.end()) {
-      throw InputError(fmt::format("{}: frame {} has no camera in cameras.json", file, frame));
-    }
-    return MeshFrame{std::move(vertices), it->second};
-  }
-
- private:
-  std::map<std::string, PinholeCamera> cameras_;
-};
-
-}  // namespace
-
 std::unique_ptr<const FrameConverter> MakePerspectiveConverter(const AdapterContext& context) {
-  const std::string path = (std::filesystem::path(context.seq_dir) / "cameras.json").string();
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw InputError(fmt::format("{}: does not exist, but {} (frame {}) needs its camera", path,
-                                 context.present.front().second, context.present.front().first));
-  }
+  const std::string path = RequireSideFile(context, "cameras.json", "camera");
   const CamerasFile file = ReadCamerasJson(path);
   if (file.width <= 0 || file.height <= 0) {
     throw InputError(
@@ -58,7 +31,7 @@ std::unique_ptr<const FrameConverter> MakePerspectiveConverter(const AdapterCont
     shared = FoldPixelAffine(ToPinholeCamera(*file.camera, path + ": camera"), sx, sy,
                              0.5 * sx - 0.5, 0.5 * sy - 0.5);
   }
-  std::map<std::string, PinholeCamera> cameras;
+  std::map<std::string, Camera> cameras;
   for (const auto& [frame, mesh_file] : context.present) {
     const auto it = file.frames.find(frame);
     if (it != file.frames.end()) {
@@ -73,7 +46,7 @@ std::unique_ptr<const FrameConverter> MakePerspectiveConverter(const AdapterCont
                       mesh_file, frame, path, frame));
     }
   }
-  return std::make_unique<PerspectiveConverter>(std::move(cameras));
+  return std::make_unique<PerFrameCameraConverter>(std::move(cameras), "cameras.json");
 }
 
 }  // namespace adapter_internal
