@@ -14,6 +14,7 @@
 #include <limits>
 #include <memory>
 #include <system_error>
+#include <type_traits>
 
 #include "core/error.h"
 
@@ -528,46 +529,34 @@ class PlyParser {
     return value;
   }
 
-  double LoadReal(PlyType type, size_t offset) const {
+  // The `type` field at `offset` as R (exact for every integer type). A floating-point field read
+  // as an integer gives 0: the header checks allow only integer types for list counts and indices.
+  template <typename R>
+  R LoadAs(PlyType type, size_t offset) const {
     switch (type) {
       case PlyType::kInt8:
-        return Load<int8_t>(offset);
+        return static_cast<R>(Load<int8_t>(offset));
       case PlyType::kUint8:
-        return Load<uint8_t>(offset);
+        return static_cast<R>(Load<uint8_t>(offset));
       case PlyType::kInt16:
-        return Load<int16_t>(offset);
+        return static_cast<R>(Load<int16_t>(offset));
       case PlyType::kUint16:
-        return Load<uint16_t>(offset);
+        return static_cast<R>(Load<uint16_t>(offset));
       case PlyType::kInt32:
-        return Load<int32_t>(offset);
+        return static_cast<R>(Load<int32_t>(offset));
       case PlyType::kUint32:
-        return Load<uint32_t>(offset);
+        return static_cast<R>(Load<uint32_t>(offset));
       case PlyType::kFloat32:
-        return Load<float>(offset);
+        if constexpr (std::is_floating_point_v<R>) return Load<float>(offset);
+        return 0;
       case PlyType::kFloat64:
-        return Load<double>(offset);
+        if constexpr (std::is_floating_point_v<R>) return Load<double>(offset);
+        return 0;
     }
     return 0;
   }
-
-  int64_t LoadInt(PlyType type, size_t offset) const {
-    switch (type) {
-      case PlyType::kInt8:
-        return Load<int8_t>(offset);
-      case PlyType::kUint8:
-        return Load<uint8_t>(offset);
-      case PlyType::kInt16:
-        return Load<int16_t>(offset);
-      case PlyType::kUint16:
-        return Load<uint16_t>(offset);
-      case PlyType::kInt32:
-        return Load<int32_t>(offset);
-      case PlyType::kUint32:
-        return Load<uint32_t>(offset);
-      default:
-        return 0;
-    }
-  }
+  double LoadReal(PlyType type, size_t offset) const { return LoadAs<double>(type, offset); }
+  int64_t LoadInt(PlyType type, size_t offset) const { return LoadAs<int64_t>(type, offset); }
 
   void Need(size_t pos, size_t bytes, const PlyElement& el, uint64_t i) const {
     if (bytes > data_.size() - pos) {
