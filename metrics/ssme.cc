@@ -28,6 +28,11 @@ constexpr int kBlockRows = 8;
 // are masked by their zero "present" weight.
 constexpr int kLanes = 8;
 inline int PaddedWindows(int hmax) { return (hmax + kLanes) / kLanes * kLanes; }  // > hmax
+// Rings hold at least kFixedSlots slots, so for N_H <= 31 the per-coordinate stride is the
+// compile-time kFixedStride: the fused kernel then addresses the y and z rows of a vertex by
+// constant offsets from one pointer instead of keeping nine pointers per mesh in registers.
+constexpr int kFixedSlots = 32;
+constexpr int kFixedStride = 2 * kFixedSlots + kLanes;
 
 enum class ProjKind : uint8_t { kPinhole, kPinholeDistorted, kOrtho, kMixed };
 
@@ -250,22 +255,25 @@ struct Carrier {
         cy(ring.cy() + base) {
     for (int c = 0; c < 8; ++c) dist[c] = ring.dist(c) + base;
   }
+  // kStride: the ring's stride if known at compile time, else 0.
+  template <int kStride = 0>
   SSME_ALWAYS_INLINE double Coord(int c, int h) const {
-    const int o = c * stride + h;
+    const int o = c * (kStride > 0 ? kStride : stride) + h;
     return b0 * x0[o] + b1 * x1[o] + b2 * x2[o];
   }
 };
 
 // Projection of the carried point of window h under a frame of kind K: ok = 1 if it has one, else
 // 0 (then u, v are meaningless, maybe inf or NaN, and masked by ok).
-template <ProjKind K>
+template <ProjKind K, int kStride = 0>
 SSME_ALWAYS_INLINE void Project(const Carrier& c, int h, double* u, double* v, double* ok) {
   if constexpr (K == ProjKind::kOrtho) {
-    *u = c.Coord(0, h);
-    *v = c.Coord(1, h);
+    *u = c.Coord<kStride>(0, h);
+    *v = c.Coord<kStride>(1, h);
     *ok = 1;
   } else {
-    const double xc = c.Coord(0, h), yc = c.Coord(1, h), z = c.Coord(2, h);
+    const double xc = c.Coord<kStride>(0, h), yc = c.Coord<kStride>(1, h),
+                 z = c.Coord<kStride>(2, h);
     const double inv = 1.0 / z;
     *ok = z > 0 ? 1.0 : 0.0;
     if constexpr (K == ProjKind::kPinhole) {
@@ -351,18 +359,18 @@ SSME_ALWAYS_INLINE void CompareFlows(int npad, const double* __restrict gu,
 // msum[h] += err[h], mcount[h] += valid[h] in one pass per chunk of kLanes windows, so nothing
 // goes through memory. The reference points x_0 are computed first with the lane arithmetic, so
 // the results are bit-identical to the general path.
-template <ProjKind G, ProjKind P>
+template <ProjKind G, ProjKind P, int kStride>
 SSME_ALWAYS_INLINE void CarryCompareAccumulate(const Carrier& gc, const Carrier& pc, int npad,
                                                const double* __restrict present,
                                                double* __restrict msum, double* __restrict mcount) {
   double gu0, gv0, gok0, pu0, pv0, pok0;
-  Project<G>(gc, 0, &gu0, &gv0, &gok0);
-  Project<P>(pc, 0, &pu0, &pv0, &pok0);
+  Project<G, kStride>(gc, 0, &gu0, &gv0, &gok0);
+  Project<P, kStride>(pc, 0, &pu0, &pv0, &pok0);
   const double ok0 = gok0 * pok0;
   for (int h = 0; h < npad; ++h) {
     double gu, gv, gok, pu, pv, pok;
-    Project<G>(gc, h, &gu, &gv, &gok);
-    Project<P>(pc, h, &pu, &pv, &pok);
+    Project<G, kStride>(gc, h, &gu, &gv, &gok);
+    Project<P, kStride>(pc, h, &pu, &pv, &pok);
     const double ex = (pu - pu0) - (gu - gu0);
     const double ey = (pv - pv0) - (gv - gv0);
     const double v = ok0 * gok * pok * present[h];
@@ -372,19 +380,20 @@ SSME_ALWAYS_INLINE void CarryCompareAccumulate(const Carrier& gc, const Carrier&
   }
 }
 
-template <ProjKind G>
+template <ProjKind G, int kStride>
 SSME_ALWAYS_INLINE void CarryCompareAccumulate(ProjKind pred_kind, const Carrier& gc,
                                                const Carrier& pc, int npad, const double* present,
                                                double* msum, double* mcount) {
   switch (pred_kind) {
     case ProjKind::kPinhole:
-      CarryCompareAccumulate<G, ProjKind::kPinhole>(gc, pc, npad, present, msum, mcount);
+      CarryCompareAccumulate<G, ProjKind::kPinhole, kStride>(gc, pc, npad, present, msum, mcount);
       break;
     case ProjKind::kPinholeDistorted:
-      CarryCompareAccumulate<G, ProjKind::kPinholeDistorted>(gc, pc, npad, present, msum, mcount);
+      CarryCompareAccumulate<G, ProjKind::kPinholeDistorted, kStride>(gc, pc, npad, present, msum,
+                                                                      mcount);
       break;
     default:
-      CarryCompareAccumulate<G, ProjKind::kOrtho>(gc, pc, npad, present, msum, mcount);
+      CarryCompareAccumulate<G, ProjKind::kOrtho, kStride>(gc, pc, npad, present, msum, mcount);
   }
 }
 
@@ -437,6 +446,24 @@ struct FrameWork {
   int flow_h;
 };
 
+template <int kStride>
+SSME_ALWAYS_INLINE void Fused(const FrameWork& w, const Carrier& gc, const Carrier& pc,
+                              double* msum, double* mcount) {
+  switch (w.gt_kind) {
+    case ProjKind::kPinhole:
+      CarryCompareAccumulate<ProjKind::kPinhole, kStride>(w.pred_kind, gc, pc, w.npad,
+                                                          w.pred_present_h, msum, mcount);
+      break;
+    case ProjKind::kPinholeDistorted:
+      CarryCompareAccumulate<ProjKind::kPinholeDistorted, kStride>(w.pred_kind, gc, pc, w.npad,
+                                                                   w.pred_present_h, msum, mcount);
+      break;
+    default:
+      CarryCompareAccumulate<ProjKind::kOrtho, kStride>(w.pred_kind, gc, pc, w.npad,
+                                                        w.pred_present_h, msum, mcount);
+  }
+}
+
 SSME_KERNEL_CLONES
 void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScratch* s) {
   part->Reset();
@@ -454,6 +481,8 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
   // The fused pass needs one camera kind per mesh over the window and no per-pixel outputs.
   const bool fused =
       w.map == nullptr && w.gt_kind != ProjKind::kMixed && w.pred_kind != ProjKind::kMixed;
+  const bool fixed_stride =
+      w.gt_ring->stride() == kFixedStride && w.pred_ring->stride() == kFixedStride;
   for (int b = b_begin; b < b_end; ++b) {
     for (int a = w.gt_rect.a0; a < w.gt_rect.a1; ++a) {
       const size_t index = grid.Index(a, b);
@@ -492,18 +521,10 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       const Carrier gc(*w.gt_ring, gtri, g, w.base);
       const Carrier pc(*w.pred_ring, w.pred_tris[p.prim], p, w.base);
       if (fused) {
-        switch (w.gt_kind) {
-          case ProjKind::kPinhole:
-            CarryCompareAccumulate<ProjKind::kPinhole>(w.pred_kind, gc, pc, npad, w.pred_present_h,
-                                                       msum, mcount);
-            break;
-          case ProjKind::kPinholeDistorted:
-            CarryCompareAccumulate<ProjKind::kPinholeDistorted>(w.pred_kind, gc, pc, npad,
-                                                                w.pred_present_h, msum, mcount);
-            break;
-          default:
-            CarryCompareAccumulate<ProjKind::kOrtho>(w.pred_kind, gc, pc, npad, w.pred_present_h,
-                                                     msum, mcount);
+        if (fixed_stride) {
+          Fused<kFixedStride>(w, gc, pc, msum, mcount);
+        } else {
+          Fused<0>(w, gc, pc, msum, mcount);
         }
         continue;
       }
@@ -577,7 +598,8 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
   }
 
   const int nh = options.num_windows;
-  const int slots = nh + 1;
+  // N_H + 1 live frames; at least kFixedSlots slots (see kFixedStride).
+  const int slots = std::max(nh + 1, kFixedSlots);
   const int threads = options.num_threads > 0 ? options.num_threads : omp_get_max_threads();
   const SampleGrid grid(input.width, input.height, options.stride);
 
@@ -608,7 +630,7 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
   }
 
   auto clock = std::chrono::steady_clock::now();
-  for (size_t f = 0; f < std::min<size_t>(num_frames, slots); ++f) {
+  for (size_t f = 0; f < std::min<size_t>(num_frames, nh + 1); ++f) {
     gt_ring.Load(f);
     pred_ring.Load(f);
   }
