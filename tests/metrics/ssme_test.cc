@@ -471,7 +471,11 @@ TEST_CASE("fused and general kernel paths are bit-identical", "[ssme]") {
   std::vector<uint32_t> masks(a.local.size());
   for (size_t i = 0; i < masks.size(); ++i) masks[i] = 1u | (a.local[i].y() < 0 ? 2u : 4u);
   const std::vector<SsmeRegionInput> regions = {{"face", true}, {"up", true}, {"down", true}};
-  SsmeOptions fast = Opts(9), general = Opts(9);
+  // N_H = 9 runs the fused pass with the compile-time ring stride, N_H = 33 (> 31) with the
+  // run-time one.
+  const int nh = GENERATE(9, 33);
+  INFO("N_H = " << nh);
+  SsmeOptions fast = Opts(nh), general = Opts(nh);
   for (int t = 0; t < frames; ++t) general.error_map_frames.push_back(t);
 
   const std::vector<std::pair<std::string, std::function<int(int)>>> cases = {
