@@ -190,12 +190,8 @@ TEST_CASE("mpt mistakes") {
   {
     const std::string dir = fx.WriteMpt("no_crop");
     const PinholeCamera c = test::PredCamera();
-    const double x0 = -300, y0 = -400, size = 1300, scale = 512 / size;
-    Eigen::Matrix3d k = Eigen::Matrix3d::Identity();
-    k(0, 0) = c.fx * scale;
-    k(1, 1) = c.fy * scale;
-    k(0, 2) = (c.cx - x0 + 0.5) * scale - 0.5;
-    k(1, 2) = (c.cy - y0 + 0.5) * scale - 0.5;
+    const double x0 = -300, y0 = -400, size = 1300;
+    const Eigen::Matrix3d k = test::MptProcessedK(c.fx, c.fy, c.cx, c.cy, x0, y0, size);
     std::string frames;
     for (int t = 0; t < kFrames; ++t) {
       frames +=

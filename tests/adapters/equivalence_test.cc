@@ -241,12 +241,8 @@ struct Scene {
     }
     WriteMeshes(dir, metres);
     const PinholeCamera c = PredCamera();
-    const double x0 = -25, y0 = -30, size = 190, scale = 512 / size;
-    Eigen::Matrix3d k = Eigen::Matrix3d::Identity();
-    k(0, 0) = c.fx * scale;
-    k(1, 1) = c.fy * scale;
-    k(0, 2) = (c.cx - x0 + 0.5) * scale - 0.5;
-    k(1, 2) = (c.cy - y0 + 0.5) * scale - 0.5;
+    const double x0 = -25, y0 = -30, size = 190;
+    const Eigen::Matrix3d k = test::MptProcessedK(c.fx, c.fy, c.cx, c.cy, x0, y0, size);
     std::string frames;
     for (int t = 0; t < kF; ++t) {
       // numpy shapes of the checkpoints: K, R (1, 3, 3), t (1, 3).
@@ -448,6 +444,23 @@ void Report(const std::string& label, const Scores& s, const Differences& d) {
       label, *s.ssme.regions[0].ssme, s.cd.regions[0].cd->mean, d.ssme, d.cd, d.coverage);
 }
 
+// Each (label, method folder) scores like `canonical`: SSME and coverage within 1e-3 (px; a
+// silhouette pixel may flip with rounding, none expected), similarity CD within 1e-4 mm (GT
+// units), and without sanity warnings.
+void CheckEquivalent(const Scene& scene, const Scores& canonical,
+                     const std::vector<std::pair<std::string, std::string>>& methods) {
+  for (const auto& [label, dir] : methods) {
+    INFO(label);
+    const Scores s = Score(scene, dir);
+    CHECK(s.warnings.empty());
+    const Differences d = Compare(s, canonical);
+    Report(label, s, d);
+    CHECK(d.ssme < 1e-3);
+    CHECK(d.cd < 1e-4);
+    CHECK(d.coverage < 1e-3);
+  }
+}
+
 TEST_CASE("Equivalence through the metrics: pinhole family (perspective, 2x, mpt, hrn)") {
   const Scene scene;
   const Scores canonical = Score(scene, scene.WritePerspective());
@@ -458,16 +471,7 @@ TEST_CASE("Equivalence through the metrics: pinhole family (perspective, 2x, mpt
       {"perspective 2x image, PLY", scene.WritePerspectiveDouble()},
       {"mpt (m, crop + pad + 512)", scene.WriteMpt()},
       {"hrn (f 1015, 224 crop)", scene.WriteHrn()}};
-  for (const auto& [label, dir] : methods) {
-    INFO(label);
-    const Scores s = Score(scene, dir);
-    CHECK(s.warnings.empty());
-    const Differences d = Compare(s, canonical);
-    Report(label, s, d);
-    CHECK(d.ssme < 1e-3);      // px
-    CHECK(d.cd < 1e-4);        // mm (similarity CD, GT units)
-    CHECK(d.coverage < 1e-3);  // a silhouette pixel may flip with rounding; none expected
-  }
+  CheckEquivalent(scene, canonical, methods);
   // Rigid CD needs millimetres: mpt with units_to_mm = 1000 equals the mm canonical.
   const Scores rigid = Score(scene, scene.WritePerspective(), CdAlignment::kRigid);
   const Scores mpt_rigid = Score(scene, scene.WriteMpt(), CdAlignment::kRigid);
@@ -491,16 +495,7 @@ TEST_CASE("Equivalence through the metrics: orthographic family (screen flips/de
       {"screen H-1 smaller", scene.WriteScreen("s_h1_s", "H-1", false)},
       {"ortho_crop prescale 1 (DECA)", scene.WriteOrthoCrop("oc1", 1)},
       {"ortho_crop prescale 0.25 (EMOCA)", scene.WriteOrthoCrop("oc4", 0.25)}};
-  for (const auto& [label, dir] : methods) {
-    INFO(label);
-    const Scores s = Score(scene, dir);
-    CHECK(s.warnings.empty());
-    const Differences d = Compare(s, canonical);
-    Report(label, s, d);
-    CHECK(d.ssme < 1e-3);
-    CHECK(d.cd < 1e-4);
-    CHECK(d.coverage < 1e-3);
-  }
+  CheckEquivalent(scene, canonical, methods);
 }
 
 // Convention mistakes that load without an error (docs/adapters.md, "Sanity checks"): what they do

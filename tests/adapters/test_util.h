@@ -60,6 +60,20 @@ inline std::string VectorJson(const Eigen::Vector3d& v) {
   return fmt::format("[{:.17g}, {:.17g}, {:.17g}]", v.x(), v.y(), v.z());
 }
 
+// The K that metrical-tracker stores for camera `c` of the original image after cropping the box
+// (x0, y0, size) and resizing it to 512 px: u_p = (u - x0 + 0.5) 512 / size - 0.5 (the mpt
+// adapter's convention, docs/adapters.md).
+inline Eigen::Matrix3d MptProcessedK(double fx, double fy, double cx, double cy, double x0,
+                                     double y0, double size) {
+  const double scale = 512 / size;
+  Eigen::Matrix3d k = Eigen::Matrix3d::Identity();
+  k(0, 0) = fx * scale;
+  k(1, 1) = fy * scale;
+  k(0, 2) = (cx - x0 + 0.5) * scale - 0.5;
+  k(1, 2) = (cy - y0 + 0.5) * scale - 0.5;
+  return k;
+}
+
 // An n x n grid over [-80, 80]^2 mm in (x, y) with z = 100 - sqrt(130^2 - x^2 - y^2): a cap
 // bulging towards -z, i.e. towards a camera on the -z side looking along +z with x right, y down
 // (the OpenCV frame). Triangles: two per grid cell.
