@@ -18,6 +18,9 @@ include(Dependencies)
 
 option(SSME_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(SSME_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+# The bench_* performance programs print figures; no test runs them, so the sanitizer build skips
+# them.
+option(SSME_BUILD_BENCH_PROGRAMS "Build the bench_* performance programs" ON)
 
 add_subdirectory(core)
 add_subdirectory(io)

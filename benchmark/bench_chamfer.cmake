@@ -7,7 +7,9 @@ if(NOT ssme_benchmark_type STREQUAL "INTERFACE_LIBRARY")
   list(FILTER ssme_benchmark_sources EXCLUDE REGEX "bench_chamfer\\.cc$")
   set_property(TARGET ssme_benchmark PROPERTY SOURCES ${ssme_benchmark_sources})
 endif()
-add_executable(bench_chamfer ${CMAKE_CURRENT_SOURCE_DIR}/bench_chamfer.cc)
-target_link_libraries(bench_chamfer PRIVATE ssme_metrics fmt::fmt TBB::tbb OpenMP::OpenMP_CXX
-                                            ssme_options)
-set_target_properties(bench_chamfer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/benchmark)
+if(SSME_BUILD_BENCH_PROGRAMS)
+  add_executable(bench_chamfer ${CMAKE_CURRENT_SOURCE_DIR}/bench_chamfer.cc)
+  target_link_libraries(bench_chamfer PRIVATE ssme_metrics fmt::fmt TBB::tbb OpenMP::OpenMP_CXX
+                                              ssme_options)
+  set_target_properties(bench_chamfer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/benchmark)
+endif()
