@@ -118,9 +118,9 @@ ViewScene::ViewScene(const std::vector<Eigen::Vector3f>& view_vertices,
   RTCDevice device = Device();
   RTCScene scene = rtcNewScene(device);
   rtcSetSceneFlags(scene, RTC_SCENE_FLAG_NONE);
-  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_LOW);
+  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
   RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_LOW);
+  rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_MEDIUM);
   auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
                                                                RTC_FORMAT_FLOAT3, 3 * sizeof(float),
                                                                view_vertices.size()));
@@ -228,7 +228,6 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
 
   const int tiles_x = (rect.a1 - rect.a0 + kTile - 1) / kTile;
   const int tiles_y = (rect.b1 - rect.b0 + kTile - 1) / kTile;
-  const int num_tiles = tiles_x * tiles_y;
   const float ortho_z = static_cast<float>(scene.min().z() - 1.0);
   RTCScene rtc_scene = static_cast<RTCScene>(scene.handle());
   RayHit* out = hits->data();
@@ -255,74 +254,78 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
     alignas(64) RTCRayHit stream[kTile * kTile];
     size_t target[kTile * kTile];
 
-#pragma omp for schedule(dynamic, 4)
-    for (int tile = 0; tile < num_tiles; ++tile) {
-      const int ta = rect.a0 + (tile % tiles_x) * kTile;
-      const int tb = rect.b0 + (tile / tiles_x) * kTile;
-      const int ea = std::min(ta + kTile, rect.a1), eb = std::min(tb + kTile, rect.b1);
-      unsigned n = 0;
-      for (int b = tb; b < eb; ++b) {
-        for (int a = ta; a < ea; ++a) {
-          const size_t index = grid.Index(a, b);
-          if (need != nullptr && need[index].prim == kNoHit) {
-            out[index] = RayHit{};
-            continue;
-          }
-          float ox = 0, oy = 0, oz = 0, dx, dy, dz = 1;
-          if (pinhole == nullptr) {
-            ox = static_cast<float>(grid.U(a));
-            oy = static_cast<float>(grid.V(b));
-            oz = ortho_z;
-            dx = 0;
-            dy = 0;
-          } else if (table != nullptr) {
-            const Eigen::Vector2f& d = (*table)[index];
-            // NaN (undistortion failed) fails both comparisons: a miss without a ray.
-            const bool inside = use_normalized_box ? (d.x() >= nlo.x() && d.x() <= nhi.x() &&
-                                                      d.y() >= nlo.y() && d.y() <= nhi.y())
-                                                   : (d.x() == d.x() && d.y() == d.y());
-            if (!inside) {
+    // One work item per row of tiles: the threads then write disjoint rows of `hits`, never
+    // neighbouring pixels of one cache line (items of 4 tiles made the 2-thread cast 1.5x).
+#pragma omp for schedule(dynamic, 1)
+    for (int tile_row = 0; tile_row < tiles_y; ++tile_row) {
+      for (int tile = tile_row * tiles_x; tile < (tile_row + 1) * tiles_x; ++tile) {
+        const int ta = rect.a0 + (tile % tiles_x) * kTile;
+        const int tb = rect.b0 + (tile / tiles_x) * kTile;
+        const int ea = std::min(ta + kTile, rect.a1), eb = std::min(tb + kTile, rect.b1);
+        unsigned n = 0;
+        for (int b = tb; b < eb; ++b) {
+          for (int a = ta; a < ea; ++a) {
+            const size_t index = grid.Index(a, b);
+            if (need != nullptr && need[index].prim == kNoHit) {
               out[index] = RayHit{};
               continue;
             }
-            dx = d.x();
-            dy = d.y();
-          } else {
-            dx = column_dx[a];
-            dy = row_dy[b];
+            float ox = 0, oy = 0, oz = 0, dx, dy, dz = 1;
+            if (pinhole == nullptr) {
+              ox = static_cast<float>(grid.U(a));
+              oy = static_cast<float>(grid.V(b));
+              oz = ortho_z;
+              dx = 0;
+              dy = 0;
+            } else if (table != nullptr) {
+              const Eigen::Vector2f& d = (*table)[index];
+              // NaN (undistortion failed) fails both comparisons: a miss without a ray.
+              const bool inside = use_normalized_box ? (d.x() >= nlo.x() && d.x() <= nhi.x() &&
+                                                        d.y() >= nlo.y() && d.y() <= nhi.y())
+                                                     : (d.x() == d.x() && d.y() == d.y());
+              if (!inside) {
+                out[index] = RayHit{};
+                continue;
+              }
+              dx = d.x();
+              dy = d.y();
+            } else {
+              dx = column_dx[a];
+              dy = row_dy[b];
+            }
+            RTCRayHit& r = stream[n];
+            r.ray.org_x = ox;
+            r.ray.org_y = oy;
+            r.ray.org_z = oz;
+            r.ray.dir_x = dx;
+            r.ray.dir_y = dy;
+            r.ray.dir_z = dz;
+            r.ray.tnear = 0.0f;
+            r.ray.tfar = std::numeric_limits<float>::infinity();
+            r.ray.time = 0.0f;
+            r.ray.mask = 0xFFFFFFFFu;  // Debian's Embree is built with ray masks
+            r.ray.id = n;
+            r.ray.flags = 0;
+            r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            r.hit.primID = RTC_INVALID_GEOMETRY_ID;
+            r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+            target[n] = index;
+            ++n;
           }
-          RTCRayHit& r = stream[n];
-          r.ray.org_x = ox;
-          r.ray.org_y = oy;
-          r.ray.org_z = oz;
-          r.ray.dir_x = dx;
-          r.ray.dir_y = dy;
-          r.ray.dir_z = dz;
-          r.ray.tnear = 0.0f;
-          r.ray.tfar = std::numeric_limits<float>::infinity();
-          r.ray.time = 0.0f;
-          r.ray.mask = 0xFFFFFFFFu;  // Debian's Embree is built with ray masks
-          r.ray.id = n;
-          r.ray.flags = 0;
-          r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-          r.hit.primID = RTC_INVALID_GEOMETRY_ID;
-          r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-          target[n] = index;
-          ++n;
         }
-      }
-      if (n == 0) continue;
-      rtcIntersect1M(rtc_scene, &context, stream, n, sizeof(RTCRayHit));
-      rays += n;
-      for (unsigned i = 0; i < n; ++i) {
-        const RTCRayHit& r = stream[i];
-        RayHit& h = out[target[i]];
-        if (r.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
-          h = RayHit{};
-        } else {
-          h.prim = r.hit.primID;
-          h.u = r.hit.u;
-          h.v = r.hit.v;
+        if (n == 0) continue;
+        rtcIntersect1M(rtc_scene, &context, stream, n, sizeof(RTCRayHit));
+        rays += n;
+        for (unsigned i = 0; i < n; ++i) {
+          const RTCRayHit& r = stream[i];
+          RayHit& h = out[target[i]];
+          if (r.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
+            h = RayHit{};
+          } else {
+            h.prim = r.hit.primID;
+            h.u = r.hit.u;
+            h.v = r.hit.v;
+          }
         }
       }
     }

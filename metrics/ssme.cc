@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -405,22 +406,21 @@ struct BlockPartial {
   std::vector<uint64_t> count;  // same
   std::vector<uint64_t> gt, both;
   uint64_t pixel_windows = 0;
-  std::vector<uint32_t> masks;               // distinct masks seen in the block
-  std::vector<double> mask_sum, mask_count;  // [mask * PaddedWindows(N_H) + h]
   void Reset() {
     std::fill(sum.begin(), sum.end(), 0.0);
     std::fill(count.begin(), count.end(), 0);
     std::fill(gt.begin(), gt.end(), 0);
     std::fill(both.begin(), both.end(), 0);
     pixel_windows = 0;
-    masks.clear();
-    mask_sum.clear();
-    mask_count.clear();
   }
 };
 
+// Per thread. The per-mask sums live here, not in the block's BlockPartial, for the reason of the
+// coverage counts in ProcessBlock: threads writing next to each other's blocks.
 struct ThreadScratch {
   std::vector<double> gu, gv, gok, pu, pv, pok, err, valid;
+  std::vector<uint32_t> masks;               // distinct masks seen in the block
+  std::vector<double> mask_sum, mask_count;  // [mask * PaddedWindows(N_H) + h]
   explicit ThreadScratch(int n) : gu(n), gv(n), gok(n), pu(n), pv(n), pok(n), err(n), valid(n) {}
 };
 
@@ -467,6 +467,9 @@ SSME_ALWAYS_INLINE void Fused(const FrameWork& w, const Carrier& gc, const Carri
 SSME_KERNEL_CLONES
 void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScratch* s) {
   part->Reset();
+  s->masks.clear();
+  s->mask_sum.clear();
+  s->mask_count.clear();
   const SampleGrid& grid = *w.grid;
   const int nh = w.nh, hmax = w.hmax, npad = w.npad, nh_pad = w.nh_pad;
   const int b_begin = std::max(block * kBlockRows, w.gt_rect.b0);
@@ -478,6 +481,10 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
   const double* pu = s->pu.data();
   const double* pv = s->pv.data();
   int last_mask = -1;
+  // Coverage counts in locals: the blocks' small count arrays share cache lines, and the threads
+  // work on neighbouring blocks, so counting in place was false sharing on every pixel (2-thread
+  // speed-up of this stage 1.34x before, on bench_ssme).
+  std::array<uint64_t, 32> gt_count{}, both_count{};
   // The fused pass needs one camera kind per mesh over the window and no per-pixel outputs.
   const bool fused =
       w.map == nullptr && w.gt_kind != ProjKind::kMixed && w.pred_kind != ProjKind::kMixed;
@@ -496,28 +503,28 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       if (w1 > wk) k = 1, wk = w1;
       if (w2 > wk) k = 2;
       const uint32_t mask = w.vertex_regions[gtri[k]] & w.region_bits;
-      for (uint32_t m = mask; m != 0; m &= m - 1) ++part->gt[std::countr_zero(m)];
+      for (uint32_t m = mask; m != 0; m &= m - 1) ++gt_count[std::countr_zero(m)];
       if (!w.pred_present || !w.pred_rect.Contains(a, b)) continue;
       const RayHit& p = w.pred_hits[index];
       if (p.prim == kNoHit) continue;
-      for (uint32_t m = mask; m != 0; m &= m - 1) ++part->both[std::countr_zero(m)];
+      for (uint32_t m = mask; m != 0; m &= m - 1) ++both_count[std::countr_zero(m)];
       if (hmax == 0 || (mask == 0 && w.map == nullptr)) continue;
 
       // The pixel's mask slot (masks repeat over neighbouring pixels).
-      if (last_mask < 0 || part->masks[last_mask] != mask) {
+      if (last_mask < 0 || s->masks[last_mask] != mask) {
         last_mask = -1;
-        for (size_t i = 0; i < part->masks.size(); ++i) {
-          if (part->masks[i] == mask) last_mask = static_cast<int>(i);
+        for (size_t i = 0; i < s->masks.size(); ++i) {
+          if (s->masks[i] == mask) last_mask = static_cast<int>(i);
         }
         if (last_mask < 0) {
-          last_mask = static_cast<int>(part->masks.size());
-          part->masks.push_back(mask);
-          part->mask_sum.resize(part->mask_sum.size() + nh_pad, 0.0);
-          part->mask_count.resize(part->mask_count.size() + nh_pad, 0.0);
+          last_mask = static_cast<int>(s->masks.size());
+          s->masks.push_back(mask);
+          s->mask_sum.resize(s->mask_sum.size() + nh_pad, 0.0);
+          s->mask_count.resize(s->mask_count.size() + nh_pad, 0.0);
         }
       }
-      double* __restrict msum = &part->mask_sum[static_cast<size_t>(last_mask) * nh_pad];
-      double* __restrict mcount = &part->mask_count[static_cast<size_t>(last_mask) * nh_pad];
+      double* __restrict msum = &s->mask_sum[static_cast<size_t>(last_mask) * nh_pad];
+      double* __restrict mcount = &s->mask_count[static_cast<size_t>(last_mask) * nh_pad];
       const Carrier gc(*w.gt_ring, gtri, g, w.base);
       const Carrier pc(*w.pred_ring, w.pred_tris[p.prim], p, w.base);
       if (fused) {
@@ -558,11 +565,15 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       }
     }
   }
-  for (size_t i = 0; i < part->masks.size(); ++i) {
-    const double* msum = &part->mask_sum[i * nh_pad];
-    const double* mcount = &part->mask_count[i * nh_pad];
+  for (size_t r = 0; r < part->gt.size(); ++r) {
+    part->gt[r] = gt_count[r];
+    part->both[r] = both_count[r];
+  }
+  for (size_t i = 0; i < s->masks.size(); ++i) {
+    const double* msum = &s->mask_sum[i * nh_pad];
+    const double* mcount = &s->mask_count[i * nh_pad];
     for (int h = 1; h <= nh; ++h) part->pixel_windows += static_cast<uint64_t>(mcount[h]);
-    for (uint32_t m = part->masks[i]; m != 0; m &= m - 1) {
+    for (uint32_t m = s->masks[i]; m != 0; m &= m - 1) {
       const size_t r = std::countr_zero(m);
       for (int h = 1; h <= nh; ++h) {
         part->sum[r * nh + h - 1] += msum[h];
