@@ -236,25 +236,25 @@ struct Carrier {
   const double* __restrict x1;
   const double* __restrict x2;
   int stride;
-  const double* fx;  // per slot from base on
-  const double* fy;
-  const double* cx;
-  const double* cy;
-  const double* dist[8];
+  // The distorted projection's per-slot intrinsics are read through the ring (Intrinsic), not
+  // kept as pointers: most windows never use them, and setting up 12 pointers per pixel and mesh
+  // was ~7% of the kernel's instructions.
+  const MeshRing* ring;
+  int base;
 
-  SSME_ALWAYS_INLINE Carrier(const MeshRing& ring, const Triangle& tri, const RayHit& hit, int base)
+  SSME_ALWAYS_INLINE Carrier(const MeshRing& ring_, const Triangle& tri, const RayHit& hit,
+                             int base_)
       : b0(1.0 - static_cast<double>(hit.u) - static_cast<double>(hit.v)),
         b1(hit.u),
         b2(hit.v),
-        x0(ring.positions(tri[0]) + base),
-        x1(ring.positions(tri[1]) + base),
-        x2(ring.positions(tri[2]) + base),
-        stride(ring.stride()),
-        fx(ring.fx() + base),
-        fy(ring.fy() + base),
-        cx(ring.cx() + base),
-        cy(ring.cy() + base) {
-    for (int c = 0; c < 8; ++c) dist[c] = ring.dist(c) + base;
+        x0(ring_.positions(tri[0]) + base_),
+        x1(ring_.positions(tri[1]) + base_),
+        x2(ring_.positions(tri[2]) + base_),
+        stride(ring_.stride()),
+        ring(&ring_),
+        base(base_) {}
+  SSME_ALWAYS_INLINE double Dist(int coefficient, int h) const {
+    return ring->dist(coefficient)[base + h];
   }
   // kStride: the ring's stride if known at compile time, else 0.
   template <int kStride = 0>
@@ -283,14 +283,15 @@ SSME_ALWAYS_INLINE void Project(const Carrier& c, int h, double* u, double* v, d
     } else {
       const double x = xc * inv, y = yc * inv;
       // Distortion::Apply (core/camera.cc), written out so that it vectorizes.
-      const double k1 = c.dist[0][h], k2 = c.dist[1][h], p1 = c.dist[2][h], p2 = c.dist[3][h],
-                   k3 = c.dist[4][h], k4 = c.dist[5][h], k5 = c.dist[6][h], k6 = c.dist[7][h];
+      const double k1 = c.Dist(0, h), k2 = c.Dist(1, h), p1 = c.Dist(2, h), p2 = c.Dist(3, h),
+                   k3 = c.Dist(4, h), k4 = c.Dist(5, h), k5 = c.Dist(6, h), k6 = c.Dist(7, h);
       const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
       const double radial = (1 + k1 * r2 + k2 * r4 + k3 * r6) / (1 + k4 * r2 + k5 * r4 + k6 * r6);
       const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
       const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
-      *u = c.fx[h] * xd + c.cx[h];
-      *v = c.fy[h] * yd + c.cy[h];
+      const int s = c.base + h;
+      *u = c.ring->fx()[s] * xd + c.ring->cx()[s];
+      *v = c.ring->fy()[s] * yd + c.ring->cy()[s];
     }
   }
 }
