@@ -55,8 +55,10 @@ struct RayHit {
   float u = 0, v = 0;
 };
 
-// A mesh in view space with its Embree scene (build quality low: one scene per frame is built and
-// cast against once). Not copyable.
+// A mesh in view space with its Embree scene. One scene per frame is built and cast against once,
+// with ~1.6 M rays: build quality medium (SAH) costs 0.2 ms more per build than low (Morton) and
+// casts 13% faster; high (spatial splits) casts no faster and builds 4x slower (bench_ssme).
+// Not copyable.
 class ViewScene {
  public:
   ViewScene(const std::vector<Eigen::Vector3f>& view_vertices,
