@@ -8,7 +8,9 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <optional>
 
 #include "core/error.h"
 #include "metrics/raycast.h"
@@ -28,6 +30,39 @@ constexpr int kBlockRows = 8;
 // stores kLanes extra slots so a chunk never needs a scalar tail; lanes past the last window
 // are masked by their zero "present" weight.
 constexpr int kLanes = 8;
+// Runs gt() and pred() at once when two threads are allowed: the GT and prediction halves of a
+// frame's serial work (ring loads, Embree scene builds), ~8% of a 2-thread run when done one after
+// the other. FrameSource::LoadFrame may run concurrently for different sources (core/sequence.h);
+// `parallel` is false when both halves read one source. The GT half's exception wins, as when run
+// in order.
+template <class Gt, class Pred>
+void BothHalves(bool parallel, Gt&& gt, Pred&& pred) {
+  if (!parallel) {
+    gt();
+    pred();
+    return;
+  }
+  std::exception_ptr errors[2];
+#pragma omp parallel sections num_threads(2)
+  {
+#pragma omp section
+    try {
+      gt();
+    } catch (...) {
+      errors[0] = std::current_exception();
+    }
+#pragma omp section
+    try {
+      pred();
+    } catch (...) {
+      errors[1] = std::current_exception();
+    }
+  }
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+}
+
 inline int PaddedWindows(int hmax) { return (hmax + kLanes) / kLanes * kLanes; }  // > hmax
 // Rings hold at least kFixedSlots slots, so for N_H <= 31 the per-coordinate stride is the
 // compile-time kFixedStride: the fused kernel then addresses the y and z rows of a vertex by
@@ -641,10 +676,13 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
     p.both.resize(num_regions);
   }
 
+  // Both rings may load at once unless they read one source object (its LoadFrame would then run
+  // twice concurrently for the same frame).
+  const bool concurrent_halves = threads > 1 && input.gt != input.pred;
   auto clock = std::chrono::steady_clock::now();
   for (size_t f = 0; f < std::min<size_t>(num_frames, nh + 1); ++f) {
-    gt_ring.Load(f);
-    pred_ring.Load(f);
+    BothHalves(
+        concurrent_halves, [&] { gt_ring.Load(f); }, [&] { pred_ring.Load(f); });
   }
   result.timing.load += Seconds(clock);
   if (num_frames > 0 && input.gt_vertex_regions.size() != gt_ring.num_vertices()) {
@@ -657,32 +695,34 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
     if (t > 0 && t + nh < num_frames) {
       // Slot of frame t - 1, no longer needed, takes frame t + N_H.
       clock = std::chrono::steady_clock::now();
-      gt_ring.Load(t + nh);
-      pred_ring.Load(t + nh);
+      BothHalves(
+          concurrent_halves, [&] { gt_ring.Load(t + nh); }, [&] { pred_ring.Load(t + nh); });
       result.timing.load += Seconds(clock);
     }
     const int hmax = static_cast<int>(std::min<size_t>(nh, num_frames - 1 - t));
     const int base = static_cast<int>(t % slots);
 
     SampleRect gt_rect, pred_rect;
+    const bool pred_present = pred_ring.Present(t);
+    std::optional<ViewScene> gt_scene, pred_scene;
+    clock = std::chrono::steady_clock::now();
+    BothHalves(
+        threads > 1, [&] { gt_scene.emplace(gt_ring.view_float(t), gt_tris); },
+        [&] {
+          if (pred_present) pred_scene.emplace(pred_ring.view_float(t), pred_tris);
+        });
+    result.timing.build += Seconds(clock);
     {
       clock = std::chrono::steady_clock::now();
-      ViewScene scene(gt_ring.view_float(t), gt_tris);
-      result.timing.build += Seconds(clock);
-      clock = std::chrono::steady_clock::now();
       const CastStats stats =
-          CastRays(scene, gt_ring.camera(t), grid, &gt_table, threads, &gt_hits);
+          CastRays(*gt_scene, gt_ring.camera(t), grid, &gt_table, threads, &gt_hits);
       result.timing.cast += Seconds(clock);
       gt_rect = stats.rect;
       result.rays_cast += stats.rays;
     }
-    const bool pred_present = pred_ring.Present(t);
     if (pred_present && !gt_rect.Empty()) {
       clock = std::chrono::steady_clock::now();
-      ViewScene scene(pred_ring.view_float(t), pred_tris);
-      result.timing.build += Seconds(clock);
-      clock = std::chrono::steady_clock::now();
-      const CastStats stats = CastRays(scene, pred_ring.camera(t), grid, &pred_table, threads,
+      const CastStats stats = CastRays(*pred_scene, pred_ring.camera(t), grid, &pred_table, threads,
                                        &pred_hits, CastMask{&gt_hits, gt_rect});
       result.timing.cast += Seconds(clock);
       pred_rect = stats.rect;

@@ -4,6 +4,8 @@
 
 #include "metrics/ssme.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -582,6 +584,33 @@ TEST_CASE("invalid input is an InputError naming the frame", "[ssme]") {
   }
   SECTION("region labels of the wrong size") {
     CHECK_THROWS_AS(Run(gt, gt, Opts(2), std::vector<uint32_t>(3, 1u)), InputError);
+  }
+  SECTION("GT and prediction bad in the same frame: the GT's error, on 1 and 2 threads") {
+    // The two halves load (and build their scenes) at once on 2 threads; the error must still be
+    // the one the sequential order gives. Frame 1 is loaded before the first frame, frame 4 while
+    // evaluating frame 2 (N_H = 2).
+    for (const int bad_frame : {1, 4}) {
+      const auto nan_at = [bad_frame](int vertex) -> Motion {
+        return [bad_frame, vertex](const Eigen::Vector3d& x, int t, int i) {
+          Eigen::Vector3d p = Translate(1)(x, t, i);
+          if (t == bad_frame && i == vertex) p.y() = std::nan("");
+          return p;
+        };
+      };
+      const auto gt_bad = MakeSource(g, 6, nan_at(3), Cam());
+      const auto pred_bad = MakeSource(g, 6, nan_at(5), Cam());
+      const auto gt_good = MakeSource(g, 6, Translate(1), Cam());
+      for (const int threads : {1, 2}) {
+        SsmeOptions o = Opts(2);
+        o.num_threads = threads;
+        CHECK_THROWS_WITH(Run(gt_bad, pred_bad, o),
+                          Catch::Contains(fmt::format("GT frame {:06d}", bad_frame)) &&
+                              Catch::Contains("vertex 3"));
+        CHECK_THROWS_WITH(Run(gt_good, pred_bad, o),
+                          Catch::Contains(fmt::format("prediction frame {:06d}", bad_frame)) &&
+                              Catch::Contains("vertex 5"));
+      }
+    }
   }
 }
 
