@@ -2,7 +2,8 @@
 // 7306 GT vertices (UV ellipsoid with a nose) against a ~10k-triangle prediction of the same
 // shape in another tessellation, smoothly deformed by up to 1 mm and moved by a similarity, with
 // keypoints from the nearest vertices of each tessellation (so the keypoint fit is a few mm off).
-// Full ICP (similarity, tolerance 1e-4, cap 200) over the "face" region. Prints the median and
+// Full ICP (similarity, tolerance 1e-4, cap 200) over the "face" region; statistics of "face" and
+// "ears" (outside the alignment set). Prints the median and
 // minimum thread CPU time per frame over several runs, the ICP iterations and the split into
 // fixed and per-iteration cost. Target: <= 20 ms.
 
@@ -80,10 +81,14 @@ ssme::Topology MakeTopology(const Mesh& m) {
   ssme::Topology t;
   t.name = "bench";
   t.num_vertices = m.directions.size();
-  t.region_names = {"face"};
-  t.region_vertices = {{}};
+  // The alignment set "face" (the front of the head) and, outside it, "ears": only the GT
+  // vertices of evaluated regions get distances (metrics/chamfer.h), so a face-only bench would
+  // skip every post-ICP query.
+  t.region_names = {"face", "ears"};
+  t.region_vertices = {{}, {}};
   for (uint32_t i = 0; i < m.directions.size(); ++i) {
     if (m.directions[i].z() > 0.3) t.region_vertices[0].push_back(i);
+    if (std::abs(m.directions[i].x()) > 0.92) t.region_vertices[1].push_back(i);
   }
   const double xy[7][2] = {{-0.5, 0.3}, {-0.15, 0.3},   {0.15, 0.3},  {0.5, 0.3},
                            {0, -0.15},  {-0.25, -0.45}, {0.25, -0.45}};
@@ -161,7 +166,7 @@ int main(int argc, char** argv) {
   input.pred = &pred_source;
   input.gt_topology = &gt_topo;
   input.pred_topology = &pred_topo;
-  input.regions = {"face"};
+  input.regions = {"face", "ears"};
   ssme::CdOptions options;
   options.num_threads = 1;
   // Optional arguments: the ICP cap (default 200, SPEC 3.3) and the number of timed runs.
@@ -169,10 +174,10 @@ int main(int argc, char** argv) {
   const int runs = argc > 2 ? std::max(1, std::atoi(argv[2])) : 15;
 
   fmt::print(
-      "bench_chamfer: {} GT vertices ({} in the alignment set), prediction {} vertices / {} "
-      "triangles, 1 thread, {} runs\n",
-      gt.vertices.size(), gt_topo.region_vertices[0].size(), pred.vertices.size(),
-      pred.triangles.size(), runs);
+      "bench_chamfer: {} GT vertices ({} in the alignment set \"face\", {} in \"ears\"), "
+      "prediction {} vertices / {} triangles, 1 thread, {} runs\n",
+      gt.vertices.size(), gt_topo.region_vertices[0].size(), gt_topo.region_vertices[1].size(),
+      pred.vertices.size(), pred.triangles.size(), runs);
   ssme::CdSequenceResult result;
   const Timing full = TimeFrame(input, options, runs, &result);
   const ssme::CdFrameResult& f = result.frames.at(0);

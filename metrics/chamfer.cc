@@ -126,6 +126,9 @@ struct SequenceContext {
   const CdOptions* options;
   std::vector<uint32_t> region_masks;      // GT vertex -> region bits
   std::vector<uint32_t> alignment_region;  // vertex ids of "region:<name>", if that form
+  // The GT vertices whose distances are reported: those of the evaluated regions (SPEC 3.4 pools
+  // nothing else). The others are only queried in the export frame; elsewhere they stay NaN.
+  std::vector<uint32_t> reported;
   bool now_crop = false;
 };
 
@@ -232,7 +235,8 @@ FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
   r.gt_from_pred = T;
   r.final_msd = msd;
 
-  // 3. Distances of every GT vertex (the alignment set's are those of the last ICP query).
+  // 3. Distances of the reported GT vertices (the alignment set's are those of the last ICP
+  // query).
   out.distances.assign(gt.size(), std::numeric_limits<double>::quiet_NaN());
   std::vector<uint32_t> triangle_of(gt.size(), 0);
   std::vector<char> done(gt.size(), 0);
@@ -241,15 +245,21 @@ FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
     triangle_of[align_ids[i]] = m.triangle[i];
     done[align_ids[i]] = 1;
   }
+  const bool export_all = in.export_frame == static_cast<int>(t);
+  std::vector<char> wanted(gt.size(), export_all ? 1 : 0);
+  for (uint32_t v : ctx.reported) {
+    if (v < gt.size()) wanted[v] = 1;  // out of range: the pooling names it
+  }
   std::vector<uint32_t> rest;
   for (uint32_t i = 0; i < gt.size(); ++i) {
-    if (!done[i]) rest.push_back(i);
+    if (!done[i] && wanted[i]) rest.push_back(i);
   }
   Matches mr;
   QueryMatches(index, T, gt, rest, false, hint_radius, threads, &mr);
   for (size_t i = 0; i < rest.size(); ++i) {
     out.distances[rest[i]] = mr.distance[i];
     triangle_of[rest[i]] = mr.triangle[i];
+    done[rest[i]] = 1;
   }
 
   if (opt.normal_error) {
@@ -257,6 +267,7 @@ FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
     const std::vector<Eigen::Vector3d>& pv = index.Vertices();
     out.normal_deg.assign(gt.size(), std::numeric_limits<double>::quiet_NaN());
     for (size_t i = 0; i < gt.size(); ++i) {
+      if (!done[i]) continue;  // not queried: not reported
       const Triangle& tri = pred_triangles[triangle_of[i]];
       // A positive scale keeps directions: the normal of T(P) is R n.
       const Eigen::Vector3d np =
@@ -400,6 +411,14 @@ CdSequenceResult ComputeCdSequence(const CdInput& input, const CdOptions& option
       region_index[k] = r;
     }
   }
+
+  for (size_t k = 0; k < num_regions; ++k) {
+    if (region_index[k] < 0) continue;
+    const auto& v = gt_topo.region_vertices[region_index[k]];
+    ctx.reported.insert(ctx.reported.end(), v.begin(), v.end());
+  }
+  std::sort(ctx.reported.begin(), ctx.reported.end());
+  ctx.reported.erase(std::unique(ctx.reported.begin(), ctx.reported.end()), ctx.reported.end());
 
   std::vector<std::vector<double>> pooled(num_regions);
   std::vector<double> normal_sum(num_regions, 0), pred_sum(num_regions, 0);

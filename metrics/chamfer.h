@@ -13,7 +13,8 @@
 //        3.3), iterations = k, converged = true; if no k stops, T_{max_iterations} with
 //        converged = false. The re-estimation uses the same mode (similarity or rigid) and the
 //        same degeneracy rules as the keypoint step.
-//   3. d_i = dist(g_i, T(P)) for every GT vertex i with the final T.
+//   3. d_i = dist(g_i, T(P)) with the final T for every GT vertex i of an evaluated region (the
+//      only distances the statistics pool) and, in CdInput::export_frame, for every GT vertex.
 // Closest points are exact point-to-triangle (metrics/closest_point.h) on T(P). Implementation
 // choice: the BVH is built once per frame on P and the query is T^{-1}(g): for a similarity
 // dist(g, T(P)) = s * dist(T^{-1}(g), P) and the closest point is T(q'), exactly. The ICP loop
@@ -21,7 +22,8 @@
 // transform moves little; the same answers as a fresh query); the GT vertices outside the
 // alignment set seed their query with the answer of the previous vertex when it is within two
 // mean GT edge lengths. Cost (bench_chamfer: 7306 GT vertices, 2073 in the alignment set, 10k
-// predicted triangles, 143 re-estimations, one core): ~8 ms fixed + ~0.1 ms per re-estimation.
+// predicted triangles, 143 re-estimations, one core): ~4-8 ms fixed (with the distances of 0 to
+// 5233 GT vertices outside the alignment set) + ~0.1 ms per re-estimation.
 //
 // Statistics per region r and sequence, pooled over the GT vertices of r in all evaluated frames:
 // mean, median (even count: the mean of the two middle values) and population std

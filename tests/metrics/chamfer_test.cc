@@ -555,6 +555,39 @@ TEST_CASE("NoW crop centre and radius") {
   CHECK(NowCropVertices(v, l) == std::vector<uint32_t>{0, 2, 4});
 }
 
+TEST_CASE("only reported vertices are queried: the same statistics, every distance when exported") {
+  const Head gt = MakeHead(4, 80, false);
+  Sim3d move;
+  move.scale = 1.1;
+  move.rotation = Eigen::AngleAxisd(0.3, V(1, 2, 3).normalized()).toRotationMatrix();
+  move.translation = V(5, -3, 40);
+  std::vector<Eigen::Vector3f> pred = Transform(move, gt.vertices);
+  for (size_t i = 0; i < pred.size(); ++i) pred[i].x() += 0.3f * std::sin(0.7f * i);
+  const std::vector<std::optional<MeshFrame>> gt_frames = {Frame(gt.vertices), Frame(gt.vertices)};
+  const std::vector<std::optional<MeshFrame>> pred_frames = {Frame(pred), Frame(pred)};
+  const CdOptions options;  // similarity, alignment set "region:face"
+  // "ears" lies outside the alignment set: its distances come from the post-ICP queries that are
+  // now limited to reported vertices.
+  const Run ears_only =
+      Evaluate(gt, gt_frames, gt.triangles, pred_frames, gt.topology, options, {"ears"});
+  const Run everything = Evaluate(gt, gt_frames, gt.triangles, pred_frames, gt.topology, options,
+                                  {"ears", "all"}, /*export_frame=*/1);
+  const CdStats a = *ears_only.Region("ears").cd, b = *everything.Region("ears").cd;
+  CHECK(a.mean == b.mean);
+  CHECK(a.median == b.median);
+  CHECK(a.std == b.std);
+  CHECK(a.mean > 0.05);  // a real error, not an empty pool
+  const auto& exported = everything.result.frames.at(1).distances;
+  REQUIRE(exported.size() == gt.vertices.size());
+  for (float d : exported) REQUIRE(std::isfinite(d));
+  // Without "all", the export frame still has every vertex's distance.
+  const Run exported_ears = Evaluate(gt, gt_frames, gt.triangles, pred_frames, gt.topology, options,
+                                     {"ears"}, /*export_frame=*/0);
+  const auto& d0 = exported_ears.result.frames.at(0).distances;
+  REQUIRE(d0.size() == gt.vertices.size());
+  for (size_t i = 0; i < d0.size(); ++i) REQUIRE(d0[i] == exported[i]);
+}
+
 TEST_CASE("per-vertex error PLY export") {
   const std::vector<Eigen::Vector3f> v = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}};
   const std::vector<Triangle> t = {{0, 1, 2}, {1, 3, 2}};
