@@ -126,9 +126,10 @@ struct SequenceContext {
   const CdOptions* options;
   std::vector<uint32_t> region_masks;      // GT vertex -> region bits
   std::vector<uint32_t> alignment_region;  // vertex ids of "region:<name>", if that form
-  // The GT vertices whose distances are reported: those of the evaluated regions (SPEC 3.4 pools
-  // nothing else). The others are only queried in the export frame; elsewhere they stay NaN.
-  std::vector<uint32_t> reported;
+  // reported[v] != 0: GT vertex v belongs to an evaluated region, whose distances SPEC 3.4 pools
+  // (ids past the end: none). The others are only queried in the export frame; elsewhere they stay
+  // NaN.
+  std::vector<char> reported;
   bool now_crop = false;
 };
 
@@ -246,13 +247,10 @@ FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
     done[align_ids[i]] = 1;
   }
   const bool export_all = in.export_frame == static_cast<int>(t);
-  std::vector<char> wanted(gt.size(), export_all ? 1 : 0);
-  for (uint32_t v : ctx.reported) {
-    if (v < gt.size()) wanted[v] = 1;  // out of range: the pooling names it
-  }
   std::vector<uint32_t> rest;
   for (uint32_t i = 0; i < gt.size(); ++i) {
-    if (!done[i] && wanted[i]) rest.push_back(i);
+    const bool wanted = export_all || (i < ctx.reported.size() && ctx.reported[i] != 0);
+    if (!done[i] && wanted) rest.push_back(i);
   }
   Matches mr;
   QueryMatches(index, T, gt, rest, false, hint_radius, threads, &mr);
@@ -412,13 +410,14 @@ CdSequenceResult ComputeCdSequence(const CdInput& input, const CdOptions& option
     }
   }
 
+  // Out-of-range ids are marked too: the pooling below names them.
   for (size_t k = 0; k < num_regions; ++k) {
     if (region_index[k] < 0) continue;
-    const auto& v = gt_topo.region_vertices[region_index[k]];
-    ctx.reported.insert(ctx.reported.end(), v.begin(), v.end());
+    for (uint32_t v : gt_topo.region_vertices[region_index[k]]) {
+      if (v >= ctx.reported.size()) ctx.reported.resize(static_cast<size_t>(v) + 1, 0);
+      ctx.reported[v] = 1;
+    }
   }
-  std::sort(ctx.reported.begin(), ctx.reported.end());
-  ctx.reported.erase(std::unique(ctx.reported.begin(), ctx.reported.end()), ctx.reported.end());
 
   std::vector<std::vector<double>> pooled(num_regions);
   std::vector<double> normal_sum(num_regions, 0), pred_sum(num_regions, 0);

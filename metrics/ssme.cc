@@ -271,9 +271,9 @@ struct Carrier {
   const double* __restrict x1;
   const double* __restrict x2;
   int stride;
-  // The distorted projection's per-slot intrinsics are read through the ring (Intrinsic), not
-  // kept as pointers: most windows never use them, and setting up 12 pointers per pixel and mesh
-  // was ~7% of the kernel's instructions.
+  // The distorted projection's per-slot intrinsics are read through the ring (Slot), not kept as
+  // pointers: most windows never use them, and setting up 12 pointers per pixel and mesh was ~7%
+  // of the kernel's instructions.
   const MeshRing* ring;
   int base;
 
@@ -288,9 +288,8 @@ struct Carrier {
         stride(ring_.stride()),
         ring(&ring_),
         base(base_) {}
-  SSME_ALWAYS_INLINE double Dist(int coefficient, int h) const {
-    return ring->dist(coefficient)[base + h];
-  }
+  // Window h's entry of a per-slot array of the ring (fx(), dist(k), ...).
+  SSME_ALWAYS_INLINE double Slot(const double* per_slot, int h) const { return per_slot[base + h]; }
   // kStride: the ring's stride if known at compile time, else 0.
   template <int kStride = 0>
   SSME_ALWAYS_INLINE double Coord(int c, int h) const {
@@ -318,15 +317,16 @@ SSME_ALWAYS_INLINE void Project(const Carrier& c, int h, double* u, double* v, d
     } else {
       const double x = xc * inv, y = yc * inv;
       // Distortion::Apply (core/camera.cc), written out so that it vectorizes.
-      const double k1 = c.Dist(0, h), k2 = c.Dist(1, h), p1 = c.Dist(2, h), p2 = c.Dist(3, h),
-                   k3 = c.Dist(4, h), k4 = c.Dist(5, h), k5 = c.Dist(6, h), k6 = c.Dist(7, h);
+      const MeshRing& r = *c.ring;
+      const double k1 = c.Slot(r.dist(0), h), k2 = c.Slot(r.dist(1), h), p1 = c.Slot(r.dist(2), h),
+                   p2 = c.Slot(r.dist(3), h), k3 = c.Slot(r.dist(4), h), k4 = c.Slot(r.dist(5), h),
+                   k5 = c.Slot(r.dist(6), h), k6 = c.Slot(r.dist(7), h);
       const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
       const double radial = (1 + k1 * r2 + k2 * r4 + k3 * r6) / (1 + k4 * r2 + k5 * r4 + k6 * r6);
       const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
       const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
-      const int s = c.base + h;
-      *u = c.ring->fx()[s] * xd + c.ring->cx()[s];
-      *v = c.ring->fy()[s] * yd + c.ring->cy()[s];
+      *u = c.Slot(r.fx(), h) * xd + c.Slot(r.cx(), h);
+      *v = c.Slot(r.fy(), h) * yd + c.Slot(r.cy(), h);
     }
   }
 }
