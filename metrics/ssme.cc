@@ -69,6 +69,9 @@ inline int PaddedWindows(int hmax) { return (hmax + kLanes) / kLanes * kLanes; }
 // constant offsets from one pointer instead of keeping nine pointers per mesh in registers.
 constexpr int kFixedSlots = 32;
 constexpr int kFixedStride = 2 * kFixedSlots + kLanes;
+// The padded window count of N_H = 24..31 (the paper's 30), except in the last frames of a
+// sequence: the fused kernel's compile-time trip count (CarryCompareAccumulate).
+constexpr int kFixedNpad = 32;
 
 enum class ProjKind : uint8_t { kPinhole, kPinholeDistorted, kOrtho, kMixed };
 
@@ -396,7 +399,11 @@ SSME_ALWAYS_INLINE void CompareFlows(int npad, const double* __restrict gu,
 // msum[h] += err[h], mcount[h] += valid[h] in one pass per chunk of kLanes windows, so nothing
 // goes through memory. The reference points x_0 are computed first with the lane arithmetic, so
 // the results are bit-identical to the general path.
-template <ProjKind G, ProjKind P, int kStride>
+// kNpad: npad if known at compile time, else 0. With kNpad and kStride known, the chunks unroll
+// completely and every load is one of six vertex pointers plus a constant; with a run-time trip
+// count GCC kept a pointer per coordinate stream and reloaded most of them from the stack in
+// every chunk (bench_ssme: carry+compare -7%).
+template <ProjKind G, ProjKind P, int kStride, int kNpad>
 SSME_ALWAYS_INLINE void CarryCompareAccumulate(const Carrier& gc, const Carrier& pc, int npad,
                                                const double* __restrict present,
                                                double* __restrict msum, double* __restrict mcount) {
@@ -404,33 +411,40 @@ SSME_ALWAYS_INLINE void CarryCompareAccumulate(const Carrier& gc, const Carrier&
   Project<G, kStride>(gc, 0, &gu0, &gv0, &gok0);
   Project<P, kStride>(pc, 0, &pu0, &pv0, &pok0);
   const double ok0 = gok0 * pok0;
-  for (int h = 0; h < npad; ++h) {
-    double gu, gv, gok, pu, pv, pok;
-    Project<G, kStride>(gc, h, &gu, &gv, &gok);
-    Project<P, kStride>(pc, h, &pu, &pv, &pok);
-    const double ex = (pu - pu0) - (gu - gu0);
-    const double ey = (pv - pv0) - (gv - gv0);
-    const double v = ok0 * gok * pok * present[h];
-    const double e = std::sqrt(ex * ex + ey * ey);
-    msum[h] += v != 0 ? e : 0.0;
-    mcount[h] += v;
+  if constexpr (kNpad > 0) npad = kNpad;
+#pragma GCC unroll 4
+  for (int chunk = 0; chunk < npad; chunk += kLanes) {
+    for (int h = chunk; h < chunk + kLanes; ++h) {
+      double gu, gv, gok, pu, pv, pok;
+      Project<G, kStride>(gc, h, &gu, &gv, &gok);
+      Project<P, kStride>(pc, h, &pu, &pv, &pok);
+      const double ex = (pu - pu0) - (gu - gu0);
+      const double ey = (pv - pv0) - (gv - gv0);
+      // 0/1 products, not a bool mask: the mask form ran 15% slower (k-register traffic).
+      const double v = ok0 * gok * pok * present[h];
+      const double e = std::sqrt(ex * ex + ey * ey);
+      msum[h] += v != 0 ? e : 0.0;
+      mcount[h] += v;
+    }
   }
 }
 
-template <ProjKind G, int kStride>
+template <ProjKind G, int kStride, int kNpad>
 SSME_ALWAYS_INLINE void CarryCompareAccumulate(ProjKind pred_kind, const Carrier& gc,
                                                const Carrier& pc, int npad, const double* present,
                                                double* msum, double* mcount) {
   switch (pred_kind) {
     case ProjKind::kPinhole:
-      CarryCompareAccumulate<G, ProjKind::kPinhole, kStride>(gc, pc, npad, present, msum, mcount);
+      CarryCompareAccumulate<G, ProjKind::kPinhole, kStride, kNpad>(gc, pc, npad, present, msum,
+                                                                    mcount);
       break;
     case ProjKind::kPinholeDistorted:
-      CarryCompareAccumulate<G, ProjKind::kPinholeDistorted, kStride>(gc, pc, npad, present, msum,
-                                                                      mcount);
+      CarryCompareAccumulate<G, ProjKind::kPinholeDistorted, kStride, kNpad>(gc, pc, npad, present,
+                                                                             msum, mcount);
       break;
     default:
-      CarryCompareAccumulate<G, ProjKind::kOrtho, kStride>(gc, pc, npad, present, msum, mcount);
+      CarryCompareAccumulate<G, ProjKind::kOrtho, kStride, kNpad>(gc, pc, npad, present, msum,
+                                                                  mcount);
   }
 }
 
@@ -451,11 +465,13 @@ struct BlockPartial {
   }
 };
 
-// Per thread. The per-mask sums live here, not in the block's BlockPartial, for the reason of the
-// coverage counts in ProcessBlock: threads writing next to each other's blocks.
+// Per thread. The per-mask sums and coverage counts live here, not in the block's BlockPartial:
+// the blocks' small arrays share cache lines, and the threads work on neighbouring blocks, so
+// counting in place was false sharing on every pixel (2-thread speed-up of the stage 1.34x).
 struct ThreadScratch {
   std::vector<double> gu, gv, gok, pu, pv, pok, err, valid;
   std::vector<uint32_t> masks;               // distinct masks seen in the block
+  std::vector<uint64_t> mask_gt, mask_both;  // [mask]: coverage counts (GT hit, both hit)
   std::vector<double> mask_sum, mask_count;  // [mask * PaddedWindows(N_H) + h]
   explicit ThreadScratch(int n) : gu(n), gv(n), gok(n), pu(n), pv(n), pok(n), err(n), valid(n) {}
 };
@@ -482,21 +498,21 @@ struct FrameWork {
   int flow_h;
 };
 
-template <int kStride>
+template <int kStride, int kNpad>
 SSME_ALWAYS_INLINE void Fused(const FrameWork& w, const Carrier& gc, const Carrier& pc,
                               double* msum, double* mcount) {
   switch (w.gt_kind) {
     case ProjKind::kPinhole:
-      CarryCompareAccumulate<ProjKind::kPinhole, kStride>(w.pred_kind, gc, pc, w.npad,
-                                                          w.pred_present_h, msum, mcount);
+      CarryCompareAccumulate<ProjKind::kPinhole, kStride, kNpad>(w.pred_kind, gc, pc, w.npad,
+                                                                 w.pred_present_h, msum, mcount);
       break;
     case ProjKind::kPinholeDistorted:
-      CarryCompareAccumulate<ProjKind::kPinholeDistorted, kStride>(w.pred_kind, gc, pc, w.npad,
-                                                                   w.pred_present_h, msum, mcount);
+      CarryCompareAccumulate<ProjKind::kPinholeDistorted, kStride, kNpad>(
+          w.pred_kind, gc, pc, w.npad, w.pred_present_h, msum, mcount);
       break;
     default:
-      CarryCompareAccumulate<ProjKind::kOrtho, kStride>(w.pred_kind, gc, pc, w.npad,
-                                                        w.pred_present_h, msum, mcount);
+      CarryCompareAccumulate<ProjKind::kOrtho, kStride, kNpad>(w.pred_kind, gc, pc, w.npad,
+                                                               w.pred_present_h, msum, mcount);
   }
 }
 
@@ -504,6 +520,8 @@ SSME_KERNEL_CLONES
 void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScratch* s) {
   part->Reset();
   s->masks.clear();
+  s->mask_gt.clear();
+  s->mask_both.clear();
   s->mask_sum.clear();
   s->mask_count.clear();
   const SampleGrid& grid = *w.grid;
@@ -517,10 +535,6 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
   const double* pu = s->pu.data();
   const double* pv = s->pv.data();
   int last_mask = -1;
-  // Coverage counts in locals: the blocks' small count arrays share cache lines, and the threads
-  // work on neighbouring blocks, so counting in place was false sharing on every pixel (2-thread
-  // speed-up of this stage 1.34x before, on bench_ssme).
-  std::array<uint64_t, 32> gt_count{}, both_count{};
   // The fused pass needs one camera kind per mesh over the window and no per-pixel outputs.
   const bool fused =
       w.map == nullptr && w.gt_kind != ProjKind::kMixed && w.pred_kind != ProjKind::kMixed;
@@ -539,14 +553,10 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       if (w1 > wk) k = 1, wk = w1;
       if (w2 > wk) k = 2;
       const uint32_t mask = w.vertex_regions[gtri[k]] & w.region_bits;
-      for (uint32_t m = mask; m != 0; m &= m - 1) ++gt_count[std::countr_zero(m)];
-      if (!w.pred_present || !w.pred_rect.Contains(a, b)) continue;
-      const RayHit& p = w.pred_hits[index];
-      if (p.prim == kNoHit) continue;
-      for (uint32_t m = mask; m != 0; m &= m - 1) ++both_count[std::countr_zero(m)];
-      if (hmax == 0 || (mask == 0 && w.map == nullptr)) continue;
 
-      // The pixel's mask slot (masks repeat over neighbouring pixels).
+      // The pixel's mask slot (masks repeat over neighbouring pixels). Coverage is counted per
+      // slot and spread to the regions once per block: counting per region bit here cost ~8% of
+      // the stage (a branchy bit loop per pixel).
       if (last_mask < 0 || s->masks[last_mask] != mask) {
         last_mask = -1;
         for (size_t i = 0; i < s->masks.size(); ++i) {
@@ -555,19 +565,30 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
         if (last_mask < 0) {
           last_mask = static_cast<int>(s->masks.size());
           s->masks.push_back(mask);
+          s->mask_gt.push_back(0);
+          s->mask_both.push_back(0);
           s->mask_sum.resize(s->mask_sum.size() + nh_pad, 0.0);
           s->mask_count.resize(s->mask_count.size() + nh_pad, 0.0);
         }
       }
+      ++s->mask_gt[last_mask];
+      if (!w.pred_present || !w.pred_rect.Contains(a, b)) continue;
+      const RayHit& p = w.pred_hits[index];
+      if (p.prim == kNoHit) continue;
+      ++s->mask_both[last_mask];
+      if (hmax == 0 || (mask == 0 && w.map == nullptr)) continue;
+
       double* __restrict msum = &s->mask_sum[static_cast<size_t>(last_mask) * nh_pad];
       double* __restrict mcount = &s->mask_count[static_cast<size_t>(last_mask) * nh_pad];
       const Carrier gc(*w.gt_ring, gtri, g, w.base);
       const Carrier pc(*w.pred_ring, w.pred_tris[p.prim], p, w.base);
       if (fused) {
-        if (fixed_stride) {
-          Fused<kFixedStride>(w, gc, pc, msum, mcount);
+        if (fixed_stride && npad == kFixedNpad) {
+          Fused<kFixedStride, kFixedNpad>(w, gc, pc, msum, mcount);
+        } else if (fixed_stride) {
+          Fused<kFixedStride, 0>(w, gc, pc, msum, mcount);
         } else {
-          Fused<0>(w, gc, pc, msum, mcount);
+          Fused<0, 0>(w, gc, pc, msum, mcount);
         }
         continue;
       }
@@ -601,9 +622,11 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       }
     }
   }
-  for (size_t r = 0; r < part->gt.size(); ++r) {
-    part->gt[r] = gt_count[r];
-    part->both[r] = both_count[r];
+  for (size_t i = 0; i < s->masks.size(); ++i) {
+    for (uint32_t m = s->masks[i]; m != 0; m &= m - 1) {
+      part->gt[std::countr_zero(m)] += s->mask_gt[i];
+      part->both[std::countr_zero(m)] += s->mask_both[i];
+    }
   }
   for (size_t i = 0; i < s->masks.size(); ++i) {
     const double* msum = &s->mask_sum[i * nh_pad];
