@@ -226,7 +226,6 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
   const SampleRect rect = stats.rect;
   if (rect.Empty()) return stats;
 
-  const int tiles_x = (rect.a1 - rect.a0 + kTile - 1) / kTile;
   const int tiles_y = (rect.b1 - rect.b0 + kTile - 1) / kTile;
   const float ortho_z = static_cast<float>(scene.min().z() - 1.0);
   RTCScene rtc_scene = static_cast<RTCScene>(scene.handle());
@@ -251,17 +250,32 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    // Embree reads a ray's origin, direction, tnear, time, mask and flags and writes only tfar
+    // and the hit: the fields common to every ray are set once per thread, and a ray then costs
+    // its direction (or orthographic origin), tfar and geomID (cast -2-3% on bench_ssme).
     alignas(64) RTCRayHit stream[kTile * kTile];
-    size_t target[kTile * kTile];
+    uint32_t target[kTile * kTile];
+    for (RTCRayHit& r : stream) {
+      r.ray.org_x = r.ray.org_y = r.ray.org_z = 0.0f;
+      r.ray.dir_x = r.ray.dir_y = 0.0f;
+      r.ray.dir_z = 1.0f;
+      r.ray.tnear = 0.0f;
+      r.ray.time = 0.0f;
+      r.ray.mask = 0xFFFFFFFFu;  // Debian's Embree is built with ray masks
+      r.ray.id = static_cast<unsigned>(&r - stream);
+      r.ray.flags = 0;
+      r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      if (pinhole == nullptr) r.ray.org_z = ortho_z;
+    }
 
     // One work item per row of tiles: the threads then write disjoint rows of `hits`, never
     // neighbouring pixels of one cache line (items of 4 tiles made the 2-thread cast 1.5x).
 #pragma omp for schedule(dynamic, 1)
     for (int tile_row = 0; tile_row < tiles_y; ++tile_row) {
-      for (int tile = tile_row * tiles_x; tile < (tile_row + 1) * tiles_x; ++tile) {
-        const int ta = rect.a0 + (tile % tiles_x) * kTile;
-        const int tb = rect.b0 + (tile / tiles_x) * kTile;
-        const int ea = std::min(ta + kTile, rect.a1), eb = std::min(tb + kTile, rect.b1);
+      const int tb = rect.b0 + tile_row * kTile;
+      const int eb = std::min(tb + kTile, rect.b1);
+      for (int ta = rect.a0; ta < rect.a1; ta += kTile) {
+        const int ea = std::min(ta + kTile, rect.a1);
         unsigned n = 0;
         for (int b = tb; b < eb; ++b) {
           for (int a = ta; a < ea; ++a) {
@@ -270,13 +284,10 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
               out[index] = RayHit{};
               continue;
             }
-            float ox = 0, oy = 0, oz = 0, dx, dy, dz = 1;
+            RTCRayHit& r = stream[n];
             if (pinhole == nullptr) {
-              ox = static_cast<float>(grid.U(a));
-              oy = static_cast<float>(grid.V(b));
-              oz = ortho_z;
-              dx = 0;
-              dy = 0;
+              r.ray.org_x = static_cast<float>(grid.U(a));
+              r.ray.org_y = static_cast<float>(grid.V(b));
             } else if (table != nullptr) {
               const Eigen::Vector2f& d = (*table)[index];
               // NaN (undistortion failed) fails both comparisons: a miss without a ray.
@@ -287,38 +298,25 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
                 out[index] = RayHit{};
                 continue;
               }
-              dx = d.x();
-              dy = d.y();
+              r.ray.dir_x = d.x();
+              r.ray.dir_y = d.y();
             } else {
-              dx = column_dx[a];
-              dy = row_dy[b];
+              r.ray.dir_x = column_dx[a];
+              r.ray.dir_y = row_dy[b];
             }
-            RTCRayHit& r = stream[n];
-            r.ray.org_x = ox;
-            r.ray.org_y = oy;
-            r.ray.org_z = oz;
-            r.ray.dir_x = dx;
-            r.ray.dir_y = dy;
-            r.ray.dir_z = dz;
-            r.ray.tnear = 0.0f;
             r.ray.tfar = std::numeric_limits<float>::infinity();
-            r.ray.time = 0.0f;
-            r.ray.mask = 0xFFFFFFFFu;  // Debian's Embree is built with ray masks
-            r.ray.id = n;
-            r.ray.flags = 0;
             r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-            r.hit.primID = RTC_INVALID_GEOMETRY_ID;
-            r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-            target[n] = index;
+            target[n] = static_cast<uint32_t>(index - grid.Index(ta, tb));
             ++n;
           }
         }
         if (n == 0) continue;
         rtcIntersect1M(rtc_scene, &context, stream, n, sizeof(RTCRayHit));
         rays += n;
+        RayHit* tile_out = out + grid.Index(ta, tb);
         for (unsigned i = 0; i < n; ++i) {
           const RTCRayHit& r = stream[i];
-          RayHit& h = out[target[i]];
+          RayHit& h = tile_out[target[i]];
           if (r.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
             h = RayHit{};
           } else {
