@@ -7,5 +7,7 @@ ssme_add_module(ssme_metrics
 # errno handling and trap-preserving control flow. Neither option changes any computed value
 # (no reassociation, no reciprocal approximations). -ffp-contract=off: the AVX-512 clone of the
 # kernel would otherwise fuse multiply-adds, and its results would differ from the other clones'.
+# -Wno-psabi: the kernel's 8-double vector type (ssme.cc, Lanes) would warn that passing it by
+# value changes the ABI in the clones without AVX-512; it never crosses a call (always inlined).
 set_source_files_properties(ssme.cc PROPERTIES COMPILE_OPTIONS
-                            "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
+                            "-fno-math-errno;-fno-trapping-math;-ffp-contract=off;-Wno-psabi")

@@ -8,6 +8,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <limits>
 #include <optional>
@@ -69,9 +70,6 @@ inline int PaddedWindows(int hmax) { return (hmax + kLanes) / kLanes * kLanes; }
 // constant offsets from one pointer instead of keeping nine pointers per mesh in registers.
 constexpr int kFixedSlots = 32;
 constexpr int kFixedStride = 2 * kFixedSlots + kLanes;
-// The padded window count of N_H = 24..31 (the paper's 30), except in the last frames of a
-// sequence: the fused kernel's compile-time trip count (CarryCompareAccumulate).
-constexpr int kFixedNpad = 32;
 
 enum class ProjKind : uint8_t { kPinhole, kPinholeDistorted, kOrtho, kMixed };
 
@@ -263,6 +261,7 @@ class MeshRing {
 #define SSME_KERNEL_CLONES
 #endif
 #define SSME_ALWAYS_INLINE inline __attribute__((always_inline))
+#define SSME_ALWAYS_INLINE_LAMBDA __attribute__((always_inline))
 
 // One hit (triangle, Embree (u, v)) of `ring`, carried over the slots base, base+1, ...:
 // X(h) = sum_k b_k V_{t+h}[tri_k], per coordinate. Undistorted pinhole frames are stored in
@@ -395,58 +394,97 @@ SSME_ALWAYS_INLINE void CompareFlows(int npad, const double* __restrict gu,
   }
 }
 
-// The fast path: CarryAndProject of both hits, CompareFlows and the accumulation
-// msum[h] += err[h], mcount[h] += valid[h] in one pass per chunk of kLanes windows, so nothing
-// goes through memory. The reference points x_0 are computed first with the lane arithmetic, so
-// the results are bit-identical to the general path.
-// kNpad: npad if known at compile time, else 0. With kNpad and kStride known, the chunks unroll
-// completely and every load is one of six vertex pointers plus a constant; with a run-time trip
-// count GCC kept a pointer per coordinate stream and reloaded most of them from the stack in
-// every chunk (bench_ssme: carry+compare -7%).
-template <ProjKind G, ProjKind P, int kStride, int kNpad>
-SSME_ALWAYS_INLINE void CarryCompareAccumulate(const Carrier& gc, const Carrier& pc, int npad,
-                                               const double* __restrict present,
-                                               double* __restrict msum, double* __restrict mcount) {
-  double gu0, gv0, gok0, pu0, pv0, pok0;
-  Project<G, kStride>(gc, 0, &gu0, &gv0, &gok0);
-  Project<P, kStride>(pc, 0, &pu0, &pv0, &pok0);
-  const double ok0 = gok0 * pok0;
-  if constexpr (kNpad > 0) npad = kNpad;
-#pragma GCC unroll 4
-  for (int chunk = 0; chunk < npad; chunk += kLanes) {
-    for (int h = chunk; h < chunk + kLanes; ++h) {
-      double gu, gv, gok, pu, pv, pok;
-      Project<G, kStride>(gc, h, &gu, &gv, &gok);
-      Project<P, kStride>(pc, h, &pu, &pv, &pok);
-      const double ex = (pu - pu0) - (gu - gu0);
-      const double ey = (pv - pv0) - (gv - gv0);
-      // 0/1 products, not a bool mask: the mask form ran 15% slower (k-register traffic).
-      const double v = ok0 * gok * pok * present[h];
-      const double e = std::sqrt(ex * ex + ey * ey);
-      msum[h] += v != 0 ? e : 0.0;
-      mcount[h] += v;
-    }
-  }
+// The fast path, over a run of pixels whose GT hits share one triangle and whose predicted hits
+// share one triangle: per chunk of kLanes windows, the 2 x 9 coordinate vectors of the two
+// triangles are loaded once for the whole run, then every pixel of the run is carried, projected,
+// compared and accumulated (msum[h] += err[h], mcount[h] += valid[h]) without going through
+// memory. One vertex load per coordinate per pixel bound the per-pixel kernel (sharing the loads
+// of one vertex for all three cut it by 18%). Written with GCC vector types, so each clone of
+// ProcessBlock gets its own width; the operations and their order are those of Project and
+// CompareFlows, and x_0 is lane 0 of the first chunk, so the results are bit-identical to the
+// general path.
+typedef double Lanes __attribute__((vector_size(kLanes * sizeof(double))));
+
+SSME_ALWAYS_INLINE Lanes LoadLanes(const double* p) {
+  Lanes v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+SSME_ALWAYS_INLINE void StoreLanes(double* p, Lanes v) { std::memcpy(p, &v, sizeof v); }
+// 0 + x, not an initializer list: GCC schedules the loop around it better (the list form ran the
+// stage 10% slower). It turns a weight of -0 into +0, which changes no result: a zero weight's
+// term only decides the sign of an exact zero, and signs of zeros vanish in |f - f'|.
+SSME_ALWAYS_INLINE Lanes Splat(double x) { return Lanes{} + x; }
+SSME_ALWAYS_INLINE Lanes Select(Lanes mask_source, Lanes a, Lanes b) {  // a where != 0
+  return mask_source != 0 ? a : b;
+}
+SSME_ALWAYS_INLINE Lanes Sqrt(Lanes x) {
+  Lanes r;
+  for (int l = 0; l < kLanes; ++l) r[l] = std::sqrt(x[l]);  // one vector sqrt (SLP)
+  return r;
 }
 
-template <ProjKind G, int kStride, int kNpad>
-SSME_ALWAYS_INLINE void CarryCompareAccumulate(ProjKind pred_kind, const Carrier& gc,
-                                               const Carrier& pc, int npad, const double* present,
-                                               double* msum, double* mcount) {
-  switch (pred_kind) {
-    case ProjKind::kPinhole:
-      CarryCompareAccumulate<G, ProjKind::kPinhole, kStride, kNpad>(gc, pc, npad, present, msum,
-                                                                    mcount);
-      break;
-    case ProjKind::kPinholeDistorted:
-      CarryCompareAccumulate<G, ProjKind::kPinholeDistorted, kStride, kNpad>(gc, pc, npad, present,
-                                                                             msum, mcount);
-      break;
-    default:
-      CarryCompareAccumulate<G, ProjKind::kOrtho, kStride, kNpad>(gc, pc, npad, present, msum,
-                                                                  mcount);
+constexpr int kMaxRun = 16;
+
+// Pixels of one run: barycentric weights (b0, b1, b2) of each mesh's hit and the mask slot.
+struct PixelRun {
+  uint32_t gt_prim = kNoHit, pred_prim = kNoHit;
+  int n = 0;
+  double gb[3][kMaxRun], pb[3][kMaxRun];
+  int slot[kMaxRun];
+};
+
+// One triangle's coordinates over one chunk of windows, and the per-slot intrinsics the kind K
+// needs.
+template <ProjKind K>
+struct ChunkData {
+  Lanes x[3][3];  // [vertex][coordinate]
+  Lanes k1, k2, p1, p2, k3, k4, k5, k6, fx, fy, cx, cy;
+  SSME_ALWAYS_INLINE void Load(const MeshRing& ring, const Triangle& tri, int base, int chunk,
+                               int stride) {
+    for (int k = 0; k < 3; ++k) {
+      const double* p = ring.positions(tri[k]) + base + chunk;
+      for (int c = 0; c < 3; ++c) x[k][c] = LoadLanes(p + c * stride);
+    }
+    if constexpr (K == ProjKind::kPinholeDistorted) {
+      const int s = base + chunk;
+      k1 = LoadLanes(ring.dist(0) + s), k2 = LoadLanes(ring.dist(1) + s);
+      p1 = LoadLanes(ring.dist(2) + s), p2 = LoadLanes(ring.dist(3) + s);
+      k3 = LoadLanes(ring.dist(4) + s), k4 = LoadLanes(ring.dist(5) + s);
+      k5 = LoadLanes(ring.dist(6) + s), k6 = LoadLanes(ring.dist(7) + s);
+      fx = LoadLanes(ring.fx() + s), fy = LoadLanes(ring.fy() + s);
+      cx = LoadLanes(ring.cx() + s), cy = LoadLanes(ring.cy() + s);
+    }
   }
-}
+  // Project<K> of the point with weights b, for the kLanes windows of the chunk.
+  SSME_ALWAYS_INLINE void Project(double b0, double b1, double b2, Lanes* u, Lanes* v,
+                                  Lanes* ok) const {
+    const Lanes w0 = Splat(b0), w1 = Splat(b1), w2 = Splat(b2);
+    if constexpr (K == ProjKind::kOrtho) {
+      *u = w0 * x[0][0] + w1 * x[1][0] + w2 * x[2][0];
+      *v = w0 * x[0][1] + w1 * x[1][1] + w2 * x[2][1];
+      *ok = Splat(1.0);
+    } else {
+      const Lanes xc = w0 * x[0][0] + w1 * x[1][0] + w2 * x[2][0];
+      const Lanes yc = w0 * x[0][1] + w1 * x[1][1] + w2 * x[2][1];
+      const Lanes z = w0 * x[0][2] + w1 * x[1][2] + w2 * x[2][2];
+      const Lanes inv = 1.0 / z;
+      *ok = z > 0 ? Splat(1.0) : Splat(0.0);
+      if constexpr (K == ProjKind::kPinhole) {
+        *u = xc * inv;
+        *v = yc * inv;
+      } else {
+        const Lanes xn = xc * inv, yn = yc * inv;
+        const Lanes r2 = xn * xn + yn * yn, r4 = r2 * r2, r6 = r4 * r2;
+        const Lanes radial = (1 + k1 * r2 + k2 * r4 + k3 * r6) / (1 + k4 * r2 + k5 * r4 + k6 * r6);
+        const Lanes xd = xn * radial + 2 * p1 * xn * yn + p2 * (r2 + 2 * xn * xn);
+        const Lanes yd = yn * radial + p1 * (r2 + 2 * yn * yn) + 2 * p2 * xn * yn;
+        *u = fx * xd + cx;
+        *v = fy * yd + cy;
+      }
+    }
+  }
+};
 
 // Per block of kBlockRows sample rows: sums of |f - f'| and counts per (region, h), and the
 // coverage counts per region. Within the block, windows are first summed per distinct region
@@ -498,21 +536,69 @@ struct FrameWork {
   int flow_h;
 };
 
-template <int kStride, int kNpad>
-SSME_ALWAYS_INLINE void Fused(const FrameWork& w, const Carrier& gc, const Carrier& pc,
-                              double* msum, double* mcount) {
-  switch (w.gt_kind) {
+template <ProjKind G, ProjKind P, int kStride>
+SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PixelRun& run, double* mask_sum,
+                                        double* mask_count, int nh_pad) {
+  const int stride = kStride > 0 ? kStride : w.gt_ring->stride();
+  const int pred_stride = kStride > 0 ? kStride : w.pred_ring->stride();
+  const Triangle& gtri = w.gt_tris[run.gt_prim];
+  const Triangle& ptri = w.pred_tris[run.pred_prim];
+  double gu0[kMaxRun], gv0[kMaxRun], pu0[kMaxRun], pv0[kMaxRun], ok0[kMaxRun];
+  ChunkData<G> gd;
+  ChunkData<P> pd;
+  for (int chunk = 0; chunk < w.npad; chunk += kLanes) {
+    gd.Load(*w.gt_ring, gtri, w.base, chunk, stride);
+    pd.Load(*w.pred_ring, ptri, w.base, chunk, pred_stride);
+    const Lanes present = LoadLanes(w.pred_present_h + chunk);
+    for (int i = 0; i < run.n; ++i) {
+      Lanes gu, gv, gok, pu, pv, pok;
+      gd.Project(run.gb[0][i], run.gb[1][i], run.gb[2][i], &gu, &gv, &gok);
+      pd.Project(run.pb[0][i], run.pb[1][i], run.pb[2][i], &pu, &pv, &pok);
+      if (chunk == 0) {  // window h = 0 is x_0
+        gu0[i] = gu[0], gv0[i] = gv[0], pu0[i] = pu[0], pv0[i] = pv[0];
+        ok0[i] = gok[0] * pok[0];
+      }
+      const Lanes ex = (pu - pu0[i]) - (gu - gu0[i]);
+      const Lanes ey = (pv - pv0[i]) - (gv - gv0[i]);
+      const Lanes v = ok0[i] * gok * pok * present;
+      const Lanes e = Sqrt(ex * ex + ey * ey);
+      double* msum = mask_sum + static_cast<size_t>(run.slot[i]) * nh_pad + chunk;
+      double* mcount = mask_count + static_cast<size_t>(run.slot[i]) * nh_pad + chunk;
+      StoreLanes(msum, LoadLanes(msum) + Select(v, e, Splat(0.0)));
+      StoreLanes(mcount, LoadLanes(mcount) + v);
+    }
+  }
+}
+
+template <ProjKind G, int kStride>
+SSME_ALWAYS_INLINE void FusedRun(const FrameWork& w, const PixelRun& run, ThreadScratch* s,
+                                 int nh_pad) {
+  double* sum = s->mask_sum.data();
+  double* count = s->mask_count.data();
+  switch (w.pred_kind) {
     case ProjKind::kPinhole:
-      CarryCompareAccumulate<ProjKind::kPinhole, kStride, kNpad>(w.pred_kind, gc, pc, w.npad,
-                                                                 w.pred_present_h, msum, mcount);
+      CarryCompareRun<G, ProjKind::kPinhole, kStride>(w, run, sum, count, nh_pad);
       break;
     case ProjKind::kPinholeDistorted:
-      CarryCompareAccumulate<ProjKind::kPinholeDistorted, kStride, kNpad>(
-          w.pred_kind, gc, pc, w.npad, w.pred_present_h, msum, mcount);
+      CarryCompareRun<G, ProjKind::kPinholeDistorted, kStride>(w, run, sum, count, nh_pad);
       break;
     default:
-      CarryCompareAccumulate<ProjKind::kOrtho, kStride, kNpad>(w.pred_kind, gc, pc, w.npad,
-                                                               w.pred_present_h, msum, mcount);
+      CarryCompareRun<G, ProjKind::kOrtho, kStride>(w, run, sum, count, nh_pad);
+  }
+}
+
+template <int kStride>
+SSME_ALWAYS_INLINE void FusedRun(const FrameWork& w, const PixelRun& run, ThreadScratch* s,
+                                 int nh_pad) {
+  switch (w.gt_kind) {
+    case ProjKind::kPinhole:
+      FusedRun<ProjKind::kPinhole, kStride>(w, run, s, nh_pad);
+      break;
+    case ProjKind::kPinholeDistorted:
+      FusedRun<ProjKind::kPinholeDistorted, kStride>(w, run, s, nh_pad);
+      break;
+    default:
+      FusedRun<ProjKind::kOrtho, kStride>(w, run, s, nh_pad);
   }
 }
 
@@ -540,6 +626,18 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       w.map == nullptr && w.gt_kind != ProjKind::kMixed && w.pred_kind != ProjKind::kMixed;
   const bool fixed_stride =
       w.gt_ring->stride() == kFixedStride && w.pred_ring->stride() == kFixedStride;
+  PixelRun run;
+  // Inlined into each clone: a plain lambda is compiled once, for the baseline target (and ran
+  // the stage 7x slower).
+  auto flush = [&]() SSME_ALWAYS_INLINE_LAMBDA {
+    if (run.n == 0) return;
+    if (fixed_stride) {
+      FusedRun<kFixedStride>(w, run, s, nh_pad);
+    } else {
+      FusedRun<0>(w, run, s, nh_pad);
+    }
+    run.n = 0;
+  };
   for (int b = b_begin; b < b_end; ++b) {
     for (int a = w.gt_rect.a0; a < w.gt_rect.a1; ++a) {
       const size_t index = grid.Index(a, b);
@@ -578,20 +676,27 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       ++s->mask_both[last_mask];
       if (hmax == 0 || (mask == 0 && w.map == nullptr)) continue;
 
+      if (fused) {
+        if (run.n == kMaxRun || g.prim != run.gt_prim || p.prim != run.pred_prim) {
+          flush();
+          run.gt_prim = g.prim;
+          run.pred_prim = p.prim;
+        }
+        // The weights as the Carrier computes them.
+        run.gb[0][run.n] = 1.0 - static_cast<double>(g.u) - static_cast<double>(g.v);
+        run.gb[1][run.n] = g.u;
+        run.gb[2][run.n] = g.v;
+        run.pb[0][run.n] = 1.0 - static_cast<double>(p.u) - static_cast<double>(p.v);
+        run.pb[1][run.n] = p.u;
+        run.pb[2][run.n] = p.v;
+        run.slot[run.n] = last_mask;
+        ++run.n;
+        continue;
+      }
       double* __restrict msum = &s->mask_sum[static_cast<size_t>(last_mask) * nh_pad];
       double* __restrict mcount = &s->mask_count[static_cast<size_t>(last_mask) * nh_pad];
       const Carrier gc(*w.gt_ring, gtri, g, w.base);
       const Carrier pc(*w.pred_ring, w.pred_tris[p.prim], p, w.base);
-      if (fused) {
-        if (fixed_stride && npad == kFixedNpad) {
-          Fused<kFixedStride, kFixedNpad>(w, gc, pc, msum, mcount);
-        } else if (fixed_stride) {
-          Fused<kFixedStride, 0>(w, gc, pc, msum, mcount);
-        } else {
-          Fused<0, 0>(w, gc, pc, msum, mcount);
-        }
-        continue;
-      }
       CarryAndProject(*w.gt_ring, gc, w.base, npad, w.gt_kind, s->gu.data(), s->gv.data(),
                       s->gok.data());
       CarryAndProject(*w.pred_ring, pc, w.base, npad, w.pred_kind, s->pu.data(), s->pv.data(),
@@ -622,6 +727,7 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       }
     }
   }
+  flush();
   for (size_t i = 0; i < s->masks.size(); ++i) {
     for (uint32_t m = s->masks[i]; m != 0; m &= m - 1) {
       part->gt[std::countr_zero(m)] += s->mask_gt[i];
