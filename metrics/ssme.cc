@@ -426,12 +426,13 @@ SSME_ALWAYS_INLINE Lanes Sqrt(Lanes x) {
 
 constexpr int kMaxRun = 16;
 
-// Pixels of one run: barycentric weights (b0, b1, b2) of each mesh's hit and the mask slot.
+// Pixels of one run: one GT triangle, one predicted triangle, one mask slot; the barycentric
+// weights (b0, b1, b2) of each mesh's hit per pixel.
 struct PixelRun {
   uint32_t gt_prim = kNoHit, pred_prim = kNoHit;
+  int slot = -1;
   int n = 0;
   double gb[3][kMaxRun], pb[3][kMaxRun];
-  int slot[kMaxRun];
 };
 
 // One triangle's coordinates over one chunk of windows, and the per-slot intrinsics the kind K
@@ -550,6 +551,11 @@ SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PixelRun& run,
     gd.Load(*w.gt_ring, gtri, w.base, chunk, stride);
     pd.Load(*w.pred_ring, ptri, w.base, chunk, pred_stride);
     const Lanes present = LoadLanes(w.pred_present_h + chunk);
+    // The run's sums stay in registers over its pixels: the same additions, in the same order,
+    // as msum[h] += err[h] pixel by pixel.
+    double* msum = mask_sum + static_cast<size_t>(run.slot) * nh_pad + chunk;
+    double* mcount = mask_count + static_cast<size_t>(run.slot) * nh_pad + chunk;
+    Lanes sum = LoadLanes(msum), count = LoadLanes(mcount);
     for (int i = 0; i < run.n; ++i) {
       Lanes gu, gv, gok, pu, pv, pok;
       gd.Project(run.gb[0][i], run.gb[1][i], run.gb[2][i], &gu, &gv, &gok);
@@ -562,11 +568,11 @@ SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PixelRun& run,
       const Lanes ey = (pv - pv0[i]) - (gv - gv0[i]);
       const Lanes v = ok0[i] * gok * pok * present;
       const Lanes e = Sqrt(ex * ex + ey * ey);
-      double* msum = mask_sum + static_cast<size_t>(run.slot[i]) * nh_pad + chunk;
-      double* mcount = mask_count + static_cast<size_t>(run.slot[i]) * nh_pad + chunk;
-      StoreLanes(msum, LoadLanes(msum) + Select(v, e, Splat(0.0)));
-      StoreLanes(mcount, LoadLanes(mcount) + v);
+      sum += Select(v, e, Splat(0.0));
+      count += v;
     }
+    StoreLanes(msum, sum);
+    StoreLanes(mcount, count);
   }
 }
 
@@ -677,10 +683,12 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       if (hmax == 0 || (mask == 0 && w.map == nullptr)) continue;
 
       if (fused) {
-        if (run.n == kMaxRun || g.prim != run.gt_prim || p.prim != run.pred_prim) {
+        if (run.n == kMaxRun || g.prim != run.gt_prim || p.prim != run.pred_prim ||
+            last_mask != run.slot) {
           flush();
           run.gt_prim = g.prim;
           run.pred_prim = p.prim;
+          run.slot = last_mask;
         }
         // The weights as the Carrier computes them.
         run.gb[0][run.n] = 1.0 - static_cast<double>(g.u) - static_cast<double>(g.v);
@@ -689,7 +697,6 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
         run.pb[0][run.n] = 1.0 - static_cast<double>(p.u) - static_cast<double>(p.v);
         run.pb[1][run.n] = p.u;
         run.pb[2][run.n] = p.v;
-        run.slot[run.n] = last_mask;
         ++run.n;
         continue;
       }
