@@ -170,6 +170,15 @@ int main(int argc, char** argv) {
         "  time: load {:.3f} s, scene build {:.3f} s, ray cast {:.3f} s, carry+compare "
         "{:.3f} s\n",
         result.timing.load, result.timing.build, result.timing.cast, result.timing.evaluate);
+    // The issue-3 throughput figures: each stage's work over that stage's wall time.
+    fmt::print("  stages: ray cast {:.1f} M rays/s, carry+compare {:.3f} G pixel-windows/s\n",
+               result.rays_cast * 1e-6 / result.timing.cast,
+               result.pixel_windows * 1e-9 / result.timing.evaluate);
+    if (!result.regions.empty()) {  // every vertex is in "face" (above)
+      fmt::print("  GT hits {:.1f} M, both hit {:.1f} M, of {:.1f} M rays\n",
+                 result.regions[0].gt_pixels * 1e-6, result.regions[0].both_pixels * 1e-6,
+                 result.rays_cast * 1e-6);
+    }
     for (const auto& r : result.regions) {
       fmt::print("  {:6s} ssme {} coverage {:.4f} ssme_1 {} ssme_30 {}\n", r.name,
                  r.ssme ? fmt::format("{:.6f}", *r.ssme) : "null", r.coverage,
