@@ -4,8 +4,11 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -175,160 +178,293 @@ const std::vector<Eigen::Vector2f>& RayTable::Get(const PinholeCamera& camera,
   return table_;
 }
 
-CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGrid& grid,
-                   RayTable* ray_table, int num_threads, std::vector<RayHit>* hits,
-                   const CastMask& only_where) {
-  CastStats stats;
-  if (hits->size() != grid.Size()) throw std::invalid_argument("CastRays: hits has wrong size");
-  if (scene.empty()) return stats;
+namespace {
 
-  const auto* pinhole = std::get_if<PinholeCamera>(&camera);
-  const std::vector<Eigen::Vector2f>* table = nullptr;
-  bool use_normalized_box = false;
-  Eigen::Vector2f nlo, nhi;
-  const SampleRect full{0, grid.cols, 0, grid.rows};
-  if (pinhole != nullptr) {
-    if (!pinhole->distortion.IsZero()) {
-      table = &ray_table->Get(*pinhole, grid, num_threads);
-      stats.rect = full;
-      if (scene.all_in_front()) {
-        // One pixel of margin, in normalized units.
-        const Eigen::Vector2d margin(1.0 / std::abs(pinhole->fx), 1.0 / std::abs(pinhole->fy));
-        nlo = (scene.normalized_min() - margin).cast<float>();
-        nhi = (scene.normalized_max() + margin).cast<float>();
-        use_normalized_box = true;
+// The rays of one mesh for one cast (the contract of CastRays in raycast.h), fixed before the
+// parallel loop.
+class MeshRays {
+ public:
+  MeshRays(const ViewScene& scene, const Camera& camera, const SampleGrid& grid,
+           RayTable* ray_table, int num_threads)
+      : grid_(grid), scene_(static_cast<RTCScene>(scene.handle())) {
+    if (scene.empty()) return;  // rect_ stays empty
+    pinhole_ = std::get_if<PinholeCamera>(&camera);
+    const SampleRect full{0, grid.cols, 0, grid.rows};
+    if (pinhole_ != nullptr) {
+      if (!pinhole_->distortion.IsZero()) {
+        table_ = ray_table->Get(*pinhole_, grid, num_threads).data();
+        rect_ = full;
+        if (scene.all_in_front()) {
+          // One pixel of margin, in normalized units.
+          const Eigen::Vector2d margin(1.0 / std::abs(pinhole_->fx), 1.0 / std::abs(pinhole_->fy));
+          nlo_ = (scene.normalized_min() - margin).cast<float>();
+          nhi_ = (scene.normalized_max() + margin).cast<float>();
+          use_normalized_box_ = true;
+        }
+      } else if (scene.all_in_front()) {
+        const double u0 = pinhole_->fx * scene.normalized_min().x() + pinhole_->cx;
+        const double u1 = pinhole_->fx * scene.normalized_max().x() + pinhole_->cx;
+        const double v0 = pinhole_->fy * scene.normalized_min().y() + pinhole_->cy;
+        const double v1 = pinhole_->fy * scene.normalized_max().y() + pinhole_->cy;
+        rect_ = RectFromPixelBox(grid, std::min(u0, u1) - 1, std::max(u0, u1) + 1,
+                                 std::min(v0, v1) - 1, std::max(v0, v1) + 1);
+      } else {
+        rect_ = full;
       }
-    } else if (scene.all_in_front()) {
-      const double u0 = pinhole->fx * scene.normalized_min().x() + pinhole->cx;
-      const double u1 = pinhole->fx * scene.normalized_max().x() + pinhole->cx;
-      const double v0 = pinhole->fy * scene.normalized_min().y() + pinhole->cy;
-      const double v1 = pinhole->fy * scene.normalized_max().y() + pinhole->cy;
-      stats.rect = RectFromPixelBox(grid, std::min(u0, u1) - 1, std::max(u0, u1) + 1,
-                                    std::min(v0, v1) - 1, std::max(v0, v1) + 1);
     } else {
-      stats.rect = full;
+      rect_ = RectFromPixelBox(grid, scene.min().x() - 1, scene.max().x() + 1, scene.min().y() - 1,
+                               scene.max().y() + 1);
+      ortho_z_ = static_cast<float>(scene.min().z() - 1.0);
     }
-  } else {
-    stats.rect = RectFromPixelBox(grid, scene.min().x() - 1, scene.max().x() + 1,
-                                  scene.min().y() - 1, scene.max().y() + 1);
-  }
-  const RayHit* need = nullptr;
-  if (only_where.hits != nullptr) {
-    if (only_where.hits->size() != grid.Size()) {
-      throw std::invalid_argument("CastRays: mask has wrong size");
-    }
-    need = only_where.hits->data();
-    stats.rect.a0 = std::max(stats.rect.a0, only_where.rect.a0);
-    stats.rect.a1 = std::min(stats.rect.a1, only_where.rect.a1);
-    stats.rect.b0 = std::max(stats.rect.b0, only_where.rect.b0);
-    stats.rect.b1 = std::min(stats.rect.b1, only_where.rect.b1);
-  }
-  const SampleRect rect = stats.rect;
-  if (rect.Empty()) return stats;
-
-  const int tiles_y = (rect.b1 - rect.b0 + kTile - 1) / kTile;
-  const float ortho_z = static_cast<float>(scene.min().z() - 1.0);
-  RTCScene rtc_scene = static_cast<RTCScene>(scene.handle());
-  RayHit* out = hits->data();
-  uint64_t rays = 0;
-  // An undistorted pinhole ray's x' depends on the column only and y' on the row only.
-  std::vector<float> column_dx, row_dy;
-  if (pinhole != nullptr && table == nullptr) {
-    column_dx.resize(rect.a1);
-    row_dy.resize(rect.b1);
-    for (int a = rect.a0; a < rect.a1; ++a) {
-      column_dx[a] = static_cast<float>((grid.U(a) - pinhole->cx) / pinhole->fx);
-    }
-    for (int b = rect.b0; b < rect.b1; ++b) {
-      row_dy[b] = static_cast<float>((grid.V(b) - pinhole->cy) / pinhole->fy);
+    if (pinhole_ != nullptr && table_ == nullptr && !rect_.Empty()) {
+      // An undistorted pinhole ray's x' depends on the column only and y' on the row only.
+      column_dx_.resize(rect_.a1);
+      row_dy_.resize(rect_.b1);
+      for (int a = rect_.a0; a < rect_.a1; ++a) {
+        column_dx_[a] = static_cast<float>((grid.U(a) - pinhole_->cx) / pinhole_->fx);
+      }
+      for (int b = rect_.b0; b < rect_.b1; ++b) {
+        row_dy_[b] = static_cast<float>((grid.V(b) - pinhole_->cy) / pinhole_->fy);
+      }
     }
   }
 
-#pragma omp parallel num_threads(Threads(num_threads)) reduction(+ : rays)
-  {
-    ScopedFtzDaz ftz;
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    // Embree reads a ray's origin, direction, tnear, time, mask and flags and writes only tfar
-    // and the hit: the fields common to every ray are set once per thread, and a ray then costs
-    // its direction (or orthographic origin), tfar and geomID (cast -2-3% on bench_ssme).
-    alignas(64) RTCRayHit stream[kTile * kTile];
-    uint32_t target[kTile * kTile];
-    for (RTCRayHit& r : stream) {
-      r.ray.org_x = r.ray.org_y = r.ray.org_z = 0.0f;
+  const SampleRect& rect() const { return rect_; }
+  RTCScene scene() const { return scene_; }
+
+  // Embree reads a ray's origin, direction, tnear, time, mask and flags and writes only tfar and
+  // the hit: the fields common to every ray are set once per thread, and a ray then costs its
+  // direction (or orthographic origin), tfar and geomID (cast -2-3% on bench_ssme).
+  void InitStream(RTCRayHit* stream, int size) const {
+    for (int i = 0; i < size; ++i) {
+      RTCRayHit& r = stream[i];
+      r.ray.org_x = r.ray.org_y = 0.0f;
+      r.ray.org_z = pinhole_ == nullptr ? ortho_z_ : 0.0f;
       r.ray.dir_x = r.ray.dir_y = 0.0f;
       r.ray.dir_z = 1.0f;
       r.ray.tnear = 0.0f;
       r.ray.time = 0.0f;
       r.ray.mask = 0xFFFFFFFFu;  // Debian's Embree is built with ray masks
-      r.ray.id = static_cast<unsigned>(&r - stream);
+      r.ray.id = static_cast<unsigned>(i);
       r.ray.flags = 0;
       r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      if (pinhole == nullptr) r.ray.org_z = ortho_z;
     }
+  }
 
-    // One work item per row of tiles: the threads then write disjoint rows of `hits`, never
-    // neighbouring pixels of one cache line (items of 4 tiles made the 2-thread cast 1.5x).
+  // How a sample's ray is made: kPinhole (x' from the column, y' from the row), kTable (the
+  // undistorted direction table, with a box test), kOrtho (origin (u, v, zmin - 1)).
+  enum class Kind { kPinhole, kTable, kOrtho };
+  Kind kind() const {
+    return pinhole_ == nullptr ? Kind::kOrtho : table_ != nullptr ? Kind::kTable : Kind::kPinhole;
+  }
+
+  // Writes the varying fields of sample (a, b)'s ray into `r`; false if the sample is a miss
+  // without a ray (a distorted pixel whose undistortion failed or that lies outside the box).
+  template <Kind K>
+  bool Ray(int a, int b, size_t index, RTCRayHit* r) const {
+    if constexpr (K == Kind::kOrtho) {
+      r->ray.org_x = static_cast<float>(grid_.U(a));
+      r->ray.org_y = static_cast<float>(grid_.V(b));
+    } else if constexpr (K == Kind::kTable) {
+      const Eigen::Vector2f& d = table_[index];
+      // NaN (undistortion failed) fails both comparisons.
+      const bool inside = use_normalized_box_ ? (d.x() >= nlo_.x() && d.x() <= nhi_.x() &&
+                                                 d.y() >= nlo_.y() && d.y() <= nhi_.y())
+                                              : (d.x() == d.x() && d.y() == d.y());
+      if (!inside) return false;
+      r->ray.dir_x = d.x();
+      r->ray.dir_y = d.y();
+    } else {
+      r->ray.dir_x = column_dx_[a];
+      r->ray.dir_y = row_dy_[b];
+    }
+    r->ray.tfar = std::numeric_limits<float>::infinity();
+    r->hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    return true;
+  }
+
+ private:
+  const SampleGrid& grid_;
+  RTCScene scene_;
+  SampleRect rect_;
+  const PinholeCamera* pinhole_ = nullptr;
+  const Eigen::Vector2f* table_ = nullptr;
+  bool use_normalized_box_ = false;
+  Eigen::Vector2f nlo_, nhi_;
+  float ortho_z_ = 0.0f;
+  std::vector<float> column_dx_, row_dy_;
+};
+
+// One thread's rays of one 8x8 tile, and the cast.
+class TileStream {
+ public:
+  TileStream(const MeshRays& mesh, size_t cols) : mesh_(mesh), cols_(cols) {
+    mesh.InitStream(stream_, kTile * kTile);
+    rtcInitIntersectContext(&context_);
+    context_.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  }
+
+  // Queues the rays of the samples [ta, ea) x [tb, eb) of the tile with corner (ta, tb) whose
+  // bit in `wanted` is set (bit 8 (b - tb) + (a - ta)); the others, and those that get no ray,
+  // are written to `out` as misses.
+  void Fill(int ta, int tb, int ea, int eb, uint64_t wanted, RayHit* out) {
+    switch (mesh_.kind()) {
+      case MeshRays::Kind::kPinhole:
+        return FillAs<MeshRays::Kind::kPinhole>(ta, tb, ea, eb, wanted, out);
+      case MeshRays::Kind::kTable:
+        return FillAs<MeshRays::Kind::kTable>(ta, tb, ea, eb, wanted, out);
+      case MeshRays::Kind::kOrtho:
+        return FillAs<MeshRays::Kind::kOrtho>(ta, tb, ea, eb, wanted, out);
+    }
+  }
+
+  // Casts the queued rays, writes their hits to the tile whose first sample is `tile_out`, and
+  // returns the tile's samples that hit as bits. `rays` counts the rays given to Embree.
+  uint64_t Cast(RayHit* tile_out, uint64_t* rays) {
+    uint64_t hit_bits = 0;
+    const unsigned n = n_;
+    if (n == 0) return hit_bits;
+    n_ = 0;
+    rtcIntersect1M(mesh_.scene(), &context_, stream_, n, sizeof(RTCRayHit));
+    *rays += n;
+    for (unsigned i = 0; i < n; ++i) {
+      const RTCRayHit& r = stream_[i];
+      const uint32_t slot = slot_[i];
+      RayHit& h = tile_out[(slot / kTile) * cols_ + slot % kTile];
+      const bool hit = r.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+      h.prim = hit ? r.hit.primID : kNoHit;
+      h.u = hit ? r.hit.u : 0.0f;
+      h.v = hit ? r.hit.v : 0.0f;
+      hit_bits |= uint64_t{hit} << slot;
+    }
+    return hit_bits;
+  }
+
+ private:
+  template <MeshRays::Kind K>
+  void FillAs(int ta, int tb, int ea, int eb, uint64_t wanted, RayHit* out) {
+    unsigned n = n_;
+    for (int b = tb; b < eb; ++b) {
+      for (int a = ta; a < ea; ++a) {
+        const uint32_t slot = static_cast<uint32_t>((b - tb) * kTile + (a - ta));
+        const size_t index = static_cast<size_t>(b) * cols_ + a;
+        if (((wanted >> slot) & 1) != 0 && mesh_.Ray<K>(a, b, index, &stream_[n])) {
+          slot_[n++] = slot;
+        } else {
+          out[index] = RayHit{};
+        }
+      }
+    }
+    n_ = n;
+  }
+
+ private:
+  const MeshRays& mesh_;
+  size_t cols_;
+  RTCIntersectContext context_;
+  alignas(64) RTCRayHit stream_[kTile * kTile];
+  uint32_t slot_[kTile * kTile];  // 32-bit: stores through a char type would alias every field
+  unsigned n_ = 0;
+};
+
+// Calls tile(*state, ta, tb, ea, eb, rays) for the 8x8 tiles [ta, ea) x [tb, eb) of `rect`
+// (from its corner; the last ones clipped), OpenMP over rows of tiles, FTZ/DAZ on; `state` is
+// made once per thread by make_state(), and the tile adds its rays to rays[0] (GT or the only
+// mesh) and rays[1] (prediction), which are returned summed over the threads.
+//
+// One work item per row of tiles: the threads then write disjoint rows of `hits`, never
+// neighbouring pixels of one cache line (items of 4 tiles made the 2-thread cast 1.5x).
+template <typename MakeState, typename TileFn>
+std::array<uint64_t, 2> ForEachTile(const SampleRect& rect, int num_threads, MakeState make_state,
+                                    TileFn tile) {
+  uint64_t rays[2] = {0, 0};
+  const int tiles_y = (rect.b1 - rect.b0 + kTile - 1) / kTile;
+#pragma omp parallel num_threads(Threads(num_threads)) reduction(+ : rays[:2])
+  {
+    ScopedFtzDaz ftz;
+    auto state = make_state();
 #pragma omp for schedule(dynamic, 1)
     for (int tile_row = 0; tile_row < tiles_y; ++tile_row) {
       const int tb = rect.b0 + tile_row * kTile;
       const int eb = std::min(tb + kTile, rect.b1);
       for (int ta = rect.a0; ta < rect.a1; ta += kTile) {
-        const int ea = std::min(ta + kTile, rect.a1);
-        unsigned n = 0;
-        for (int b = tb; b < eb; ++b) {
-          for (int a = ta; a < ea; ++a) {
-            const size_t index = grid.Index(a, b);
-            if (need != nullptr && need[index].prim == kNoHit) {
-              out[index] = RayHit{};
-              continue;
-            }
-            RTCRayHit& r = stream[n];
-            if (pinhole == nullptr) {
-              r.ray.org_x = static_cast<float>(grid.U(a));
-              r.ray.org_y = static_cast<float>(grid.V(b));
-            } else if (table != nullptr) {
-              const Eigen::Vector2f& d = (*table)[index];
-              // NaN (undistortion failed) fails both comparisons: a miss without a ray.
-              const bool inside = use_normalized_box ? (d.x() >= nlo.x() && d.x() <= nhi.x() &&
-                                                        d.y() >= nlo.y() && d.y() <= nhi.y())
-                                                     : (d.x() == d.x() && d.y() == d.y());
-              if (!inside) {
-                out[index] = RayHit{};
-                continue;
-              }
-              r.ray.dir_x = d.x();
-              r.ray.dir_y = d.y();
-            } else {
-              r.ray.dir_x = column_dx[a];
-              r.ray.dir_y = row_dy[b];
-            }
-            r.ray.tfar = std::numeric_limits<float>::infinity();
-            r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-            target[n] = static_cast<uint32_t>(index - grid.Index(ta, tb));
-            ++n;
-          }
-        }
-        if (n == 0) continue;
-        rtcIntersect1M(rtc_scene, &context, stream, n, sizeof(RTCRayHit));
-        rays += n;
-        RayHit* tile_out = out + grid.Index(ta, tb);
-        for (unsigned i = 0; i < n; ++i) {
-          const RTCRayHit& r = stream[i];
-          RayHit& h = tile_out[target[i]];
-          if (r.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
-            h = RayHit{};
-          } else {
-            h.prim = r.hit.primID;
-            h.u = r.hit.u;
-            h.v = r.hit.v;
-          }
-        }
+        tile(*state, ta, tb, std::min(ta + kTile, rect.a1), eb, rays);
       }
     }
   }
-  stats.rays = rays;
+  return {rays[0], rays[1]};
+}
+
+}  // namespace
+
+CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGrid& grid,
+                   RayTable* ray_table, int num_threads, std::vector<RayHit>* hits) {
+  CastStats stats;
+  if (hits->size() != grid.Size()) throw std::invalid_argument("CastRays: hits has wrong size");
+  const MeshRays mesh(scene, camera, grid, ray_table, num_threads);
+  stats.rect = mesh.rect();
+  if (stats.rect.Empty()) return stats;
+  RayHit* out = hits->data();
+  stats.rays = ForEachTile(
+      stats.rect, num_threads, [&] { return std::make_unique<TileStream>(mesh, grid.cols); },
+      [&](TileStream& stream, int ta, int tb, int ea, int eb, uint64_t* tile_rays) {
+        stream.Fill(ta, tb, ea, eb, ~uint64_t{0}, out);
+        stream.Cast(out + grid.Index(ta, tb), tile_rays);
+      })[0];
+  return stats;
+}
+
+PairCastStats CastGtAndPrediction(const CastTarget& gt, const CastTarget& pred,
+                                  const SampleGrid& grid, int num_threads) {
+  PairCastStats stats;
+  if (gt.hits->size() != grid.Size() ||
+      (pred.scene != nullptr && pred.hits->size() != grid.Size())) {
+    throw std::invalid_argument("CastGtAndPrediction: hits have the wrong size");
+  }
+  const MeshRays gt_mesh(*gt.scene, *gt.camera, grid, gt.ray_table, num_threads);
+  stats.gt.rect = gt_mesh.rect();
+  if (stats.gt.rect.Empty()) return stats;
+  std::optional<MeshRays> pred_mesh;
+  SampleRect pr;
+  if (pred.scene != nullptr) {
+    pred_mesh.emplace(*pred.scene, *pred.camera, grid, pred.ray_table, num_threads);
+    pr = pred_mesh->rect();
+    pr.a0 = std::max(pr.a0, stats.gt.rect.a0);
+    pr.a1 = std::min(pr.a1, stats.gt.rect.a1);
+    pr.b0 = std::max(pr.b0, stats.gt.rect.b0);
+    pr.b1 = std::min(pr.b1, stats.gt.rect.b1);
+    if (pr.Empty()) pr = SampleRect{};
+  }
+  stats.pred.rect = pr;
+  RayHit* gt_out = gt.hits->data();
+  RayHit* pred_out = pr.Empty() ? nullptr : pred.hits->data();
+  struct Streams {
+    TileStream gt;
+    std::optional<TileStream> pred;
+  };
+  const std::array<uint64_t, 2> rays = ForEachTile(
+      stats.gt.rect, num_threads,
+      [&] {
+        auto s = std::make_unique<Streams>(Streams{TileStream(gt_mesh, grid.cols), std::nullopt});
+        if (pred_out != nullptr) s->pred.emplace(*pred_mesh, grid.cols);
+        return s;
+      },
+      [&](Streams& s, int ta, int tb, int ea, int eb, uint64_t* tile_rays) {
+        s.gt.Fill(ta, tb, ea, eb, ~uint64_t{0}, gt_out);
+        const uint64_t gt_hit = s.gt.Cast(gt_out + grid.Index(ta, tb), &tile_rays[0]);
+        if (pred_out == nullptr) return;
+        // The prediction's rays only where the GT hit (SPEC 2.1 compares flows there only), in
+        // the part of the tile inside the prediction's rect.
+        const int pa0 = std::max(ta, pr.a0), pa1 = std::min(ea, pr.a1);
+        const int pb0 = std::max(tb, pr.b0), pb1 = std::min(eb, pr.b1);
+        if (pa0 >= pa1 || pb0 >= pb1) return;
+        // Bits of the tile's samples, relative to (ta, tb), shifted to the clipped corner.
+        const int shift = (pb0 - tb) * kTile + (pa0 - ta);
+        s.pred->Fill(pa0, pb0, pa1, pb1, gt_hit >> shift, pred_out);
+        s.pred->Cast(pred_out + grid.Index(pa0, pb0), &tile_rays[1]);
+      });
+  stats.gt.rays = rays[0];
+  stats.pred.rays = rays[1];
   return stats;
 }
 

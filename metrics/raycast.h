@@ -112,14 +112,30 @@ struct CastStats {
 // so float rounding in Embree cannot lose a hit. 8x8 tiles of coherent ray streams
 // (rtcIntersect1M), OpenMP over tiles, FTZ/DAZ on. `hits` must have grid.Size() entries; entries
 // inside the returned rect are overwritten, others are left untouched.
-// With `only_where` (hits of another mesh and their rect, e.g. the GT's), rays are cast only for
-// samples that mesh hit; the others are written as misses and the rect is clipped to its rect.
-struct CastMask {
-  const std::vector<RayHit>* hits = nullptr;
-  SampleRect rect;
-};
 CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGrid& grid,
-                   RayTable* ray_table, int num_threads, std::vector<RayHit>* hits,
-                   const CastMask& only_where = {});
+                   RayTable* ray_table, int num_threads, std::vector<RayHit>* hits);
+
+// One mesh of a GT / prediction pair; `hits` must have grid.Size() entries.
+struct CastTarget {
+  const ViewScene* scene = nullptr;  // prediction only: nullptr if the frame has no prediction
+  const Camera* camera = nullptr;
+  RayTable* ray_table = nullptr;
+  std::vector<RayHit>* hits = nullptr;
+};
+struct PairCastStats {
+  CastStats gt, pred;
+};
+
+// The GT's and the prediction's rays of one frame. SPEC 2.1 needs the prediction's hit only at
+// the samples the GT hit, so the prediction's rays are cast exactly there:
+//   gt:   as CastRays(gt).
+//   pred: rect = (the rect CastRays(pred) would use) clipped to gt.rect (empty without a
+//         prediction); inside it, a miss where the GT missed, else the prediction's nearest hit
+//         as CastRays computes it. Entries outside it are left untouched.
+// The casts share one loop over the GT's 8x8 tiles: a tile's GT rays are cast, then the
+// prediction's rays at the tile's samples the GT hit, so the GT hits are read from the tile just
+// cast rather than from memory.
+PairCastStats CastGtAndPrediction(const CastTarget& gt, const CastTarget& pred,
+                                  const SampleGrid& grid, int num_threads);
 
 }  // namespace ssme

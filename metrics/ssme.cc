@@ -850,19 +850,16 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
     result.timing.build += Seconds(clock);
     {
       clock = std::chrono::steady_clock::now();
-      const CastStats stats =
-          CastRays(*gt_scene, gt_ring.camera(t), grid, &gt_table, threads, &gt_hits);
+      const Camera& gt_camera = gt_ring.camera(t);
+      const Camera& pred_camera = pred_ring.camera(t);
+      const PairCastStats stats = CastGtAndPrediction(
+          CastTarget{&*gt_scene, &gt_camera, &gt_table, &gt_hits},
+          CastTarget{pred_present ? &*pred_scene : nullptr, &pred_camera, &pred_table, &pred_hits},
+          grid, threads);
       result.timing.cast += Seconds(clock);
-      gt_rect = stats.rect;
-      result.rays_cast += stats.rays;
-    }
-    if (pred_present && !gt_rect.Empty()) {
-      clock = std::chrono::steady_clock::now();
-      const CastStats stats = CastRays(*pred_scene, pred_ring.camera(t), grid, &pred_table, threads,
-                                       &pred_hits, CastMask{&gt_hits, gt_rect});
-      result.timing.cast += Seconds(clock);
-      pred_rect = stats.rect;
-      result.rays_cast += stats.rays;
+      gt_rect = stats.gt.rect;
+      pred_rect = stats.pred.rect;
+      result.rays_cast += stats.gt.rays + stats.pred.rays;
     }
     clock = std::chrono::steady_clock::now();
 

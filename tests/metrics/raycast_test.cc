@@ -60,6 +60,16 @@ RayHit Reference(const Scene& s, const Eigen::Vector3d& o, const Eigen::Vector3d
   return best;
 }
 
+// The pinhole camera of the TestScene tests (96 x 72 image).
+PinholeCamera TestCamera() {
+  PinholeCamera cam;
+  cam.fx = 60;
+  cam.fy = 55;
+  cam.cx = 47.5;
+  cam.cy = 35.5;
+  return cam;
+}
+
 void CompareWithReference(const Scene& s, const Camera& camera, int stride) {
   const SampleGrid grid(96, 72, stride);
   std::vector<RayHit> hits(grid.Size(), RayHit{12345u, -1, -1});  // sentinel
@@ -102,20 +112,12 @@ void CompareWithReference(const Scene& s, const Camera& camera, int stride) {
 }
 
 TEST_CASE("pinhole rays match the analytic nearest hit", "[raycast]") {
-  PinholeCamera cam;
-  cam.fx = 60;
-  cam.fy = 55;
-  cam.cx = 47.5;
-  cam.cy = 35.5;
+  PinholeCamera cam = TestCamera();
   for (int stride : {1, 2, 3}) CompareWithReference(TestScene(), cam, stride);
 }
 
 TEST_CASE("distorted pinhole rays match the analytic nearest hit", "[raycast]") {
-  PinholeCamera cam;
-  cam.fx = 60;
-  cam.fy = 55;
-  cam.cx = 47.5;
-  cam.cy = 35.5;
+  PinholeCamera cam = TestCamera();
   cam.distortion.coeffs = {-0.25, 0.05, 0.002, -0.001, 0.01, 0, 0, 0};
   CompareWithReference(TestScene(), cam, 1);
   // The hit point re-projects onto its pixel through the distortion.
@@ -203,6 +205,80 @@ TEST_CASE("a pixel whose undistortion fails is a miss", "[raycast]") {
   }
   CHECK(misses > 0);
   CHECK(hits[grid.Index(10, 10)].prim == 0);
+}
+
+bool SameHit(const RayHit& x, const RayHit& y) {
+  return x.prim == y.prim && x.u == y.u && x.v == y.v;
+}
+
+// CastGtAndPrediction against two separate CastRays calls: the GT hits are the same, and the
+// prediction's are the same where the GT hit, misses elsewhere in the clipped rect, and untouched
+// outside it.
+void ComparePairWithSeparateCasts(const Scene& gt_mesh, const Camera& gt_cam,
+                                  const Scene& pred_mesh, const Camera& pred_cam) {
+  const SampleGrid grid(96, 72, 1);
+  const RayHit sentinel{12345u, -1, -1};
+  const ViewScene gt_scene(gt_mesh.vertices, gt_mesh.triangles);
+  const ViewScene pred_scene(pred_mesh.vertices, pred_mesh.triangles);
+  RayTable t1, t2, t3, t4;
+  std::vector<RayHit> gt_ref(grid.Size(), sentinel), pred_ref(grid.Size(), sentinel);
+  const CastStats gs = CastRays(gt_scene, gt_cam, grid, &t1, 1, &gt_ref);
+  const CastStats ps = CastRays(pred_scene, pred_cam, grid, &t2, 1, &pred_ref);
+  std::vector<RayHit> gt_hits(grid.Size(), sentinel), pred_hits(grid.Size(), sentinel);
+  const PairCastStats pair =
+      CastGtAndPrediction(CastTarget{&gt_scene, &gt_cam, &t3, &gt_hits},
+                          CastTarget{&pred_scene, &pred_cam, &t4, &pred_hits}, grid, 2);
+  CHECK(pair.gt.rays == gs.rays);
+  CHECK(pair.gt.rect.a0 == gs.rect.a0);
+  CHECK(pair.gt.rect.b1 == gs.rect.b1);
+  const SampleRect& pr = pair.pred.rect;
+  CHECK(pr.a0 == std::max(gs.rect.a0, ps.rect.a0));
+  CHECK(pr.a1 == std::min(gs.rect.a1, ps.rect.a1));
+  CHECK(pr.b0 == std::max(gs.rect.b0, ps.rect.b0));
+  CHECK(pr.b1 == std::min(gs.rect.b1, ps.rect.b1));
+  uint64_t gt_hit_in_pred_rect = 0;
+  int both = 0;
+  for (int b = 0; b < grid.rows; ++b) {
+    for (int a = 0; a < grid.cols; ++a) {
+      const size_t i = grid.Index(a, b);
+      REQUIRE(SameHit(gt_hits[i], gt_ref[i]));
+      const bool gt_hit = gs.rect.Contains(a, b) && gt_ref[i].prim != kNoHit;
+      if (!pr.Contains(a, b)) {
+        CHECK(SameHit(pred_hits[i], sentinel));
+      } else if (gt_hit) {
+        ++gt_hit_in_pred_rect;
+        REQUIRE(SameHit(pred_hits[i], pred_ref[i]));
+        both += pred_ref[i].prim != kNoHit;
+      } else {
+        CHECK(pred_hits[i].prim == kNoHit);
+      }
+    }
+  }
+  CHECK(pair.pred.rays == gt_hit_in_pred_rect);  // undistorted or orthographic: no culled rays
+  CHECK(both > 100);
+
+  // Without a prediction only the GT is cast.
+  std::vector<RayHit> untouched(grid.Size(), sentinel);
+  const PairCastStats alone =
+      CastGtAndPrediction(CastTarget{&gt_scene, &gt_cam, &t3, &gt_hits},
+                          CastTarget{nullptr, &pred_cam, &t4, &untouched}, grid, 2);
+  CHECK(alone.gt.rays == gs.rays);
+  CHECK(alone.pred.rays == 0);
+  CHECK(alone.pred.rect.Empty());
+  CHECK(SameHit(untouched[grid.Index(48, 36)], sentinel));
+}
+
+TEST_CASE("the paired cast equals separate casts where the GT hit", "[raycast]") {
+  PinholeCamera cam = TestCamera();
+  // Prediction: the GT scene moved right and down (partial overlap), same camera.
+  Scene moved = TestScene();
+  for (auto& v : moved.vertices) v += Eigen::Vector3f(0.8f, 0.5f, 0.3f);
+  ComparePairWithSeparateCasts(TestScene(), cam, moved, cam);
+  // Prediction in screen space with an orthographic camera: a large triangle and a small one.
+  Scene screen;
+  screen.vertices = {{30, 10, 3}, {95, 30, 4}, {40, 70, 2}, {0, 0, 1}, {20, 0, 1}, {0, 20, 1}};
+  screen.triangles = {{0, 1, 2}, {3, 4, 5}};
+  ComparePairWithSeparateCasts(TestScene(), cam, screen, OrthographicCamera{});
 }
 
 }  // namespace
