@@ -264,11 +264,13 @@ class MeshRing {
 #define SSME_ALWAYS_INLINE_LAMBDA __attribute__((always_inline))
 
 // One hit (triangle, Embree (u, v)) of `ring`, carried over the slots base, base+1, ...:
-// X(h) = sum_k b_k V_{t+h}[tri_k], per coordinate. Undistorted pinhole frames are stored in
+// X(h) = sum_k b_k V_{t+h}[tri_k] = V_0 + u (V_1 - V_0) + v (V_2 - V_0), per coordinate (the
+// edge form: 2 multiplications instead of 3, equal up to rounding; Embree's own parametrization
+// of the hit). Undistorted pinhole frames are stored in
 // homogeneous pixel coordinates (MeshRing), so their projection is u = x * (1/z), v = y * (1/z):
 // it commutes with the barycentric sum because it is linear before the division.
 struct Carrier {
-  double b0, b1, b2;
+  double b1, b2;
   const double* __restrict x0;
   const double* __restrict x1;
   const double* __restrict x2;
@@ -281,8 +283,7 @@ struct Carrier {
 
   SSME_ALWAYS_INLINE Carrier(const MeshRing& ring_, const Triangle& tri, const RayHit& hit,
                              int base_)
-      : b0(1.0 - static_cast<double>(hit.u) - static_cast<double>(hit.v)),
-        b1(hit.u),
+      : b1(hit.u),
         b2(hit.v),
         x0(ring_.positions(tri[0]) + base_),
         x1(ring_.positions(tri[1]) + base_),
@@ -296,7 +297,7 @@ struct Carrier {
   template <int kStride = 0>
   SSME_ALWAYS_INLINE double Coord(int c, int h) const {
     const int o = c * (kStride > 0 ? kStride : stride) + h;
-    return b0 * x0[o] + b1 * x1[o] + b2 * x2[o];
+    return x0[o] + b1 * (x1[o] - x0[o]) + b2 * (x2[o] - x0[o]);
   }
 };
 
@@ -382,11 +383,13 @@ SSME_ALWAYS_INLINE void CompareFlows(int npad, const double* __restrict gu,
                                      const double* __restrict pu, const double* __restrict pv,
                                      const double* __restrict pok, const double* __restrict present,
                                      double* __restrict err, double* __restrict valid) {
-  const double gu0 = gu[0], gv0 = gv[0], pu0 = pu[0], pv0 = pv[0];
+  // f' - f = (x'_h - x_h) - (x'_0 - x_0): one subtraction fewer per window than
+  // (x'_h - x'_0) - (x_h - x_0), the same up to rounding.
+  const double du0 = pu[0] - gu[0], dv0 = pv[0] - gv[0];
   const double ok0 = gok[0] * pok[0];
   for (int h = 0; h < npad; ++h) {
-    const double ex = (pu[h] - pu0) - (gu[h] - gu0);
-    const double ey = (pv[h] - pv0) - (gv[h] - gv0);
+    const double ex = (pu[h] - gu[h]) - du0;
+    const double ey = (pv[h] - gv[h]) - dv0;
     const double v = ok0 * gok[h] * pok[h] * present[h];
     const double e = std::sqrt(ex * ex + ey * ey);  // vectorizes: see CMakeLists.txt
     err[h] = v != 0 ? e : 0.0;
@@ -432,20 +435,24 @@ struct PixelRun {
   uint32_t gt_prim = kNoHit, pred_prim = kNoHit;
   int slot = -1;
   int n = 0;
-  double gb[3][kMaxRun], pb[3][kMaxRun];
+  double gb[2][kMaxRun], pb[2][kMaxRun];
 };
 
 // One triangle's coordinates over one chunk of windows, and the per-slot intrinsics the kind K
 // needs.
 template <ProjKind K>
 struct ChunkData {
-  Lanes x[3][3];  // [vertex][coordinate]
+  Lanes x[3][3];  // [0][c]: vertex 0; [1][c], [2][c]: the edges from it to vertices 1 and 2
   Lanes k1, k2, p1, p2, k3, k4, k5, k6, fx, fy, cx, cy;
   SSME_ALWAYS_INLINE void Load(const MeshRing& ring, const Triangle& tri, int base, int chunk,
                                int stride) {
     for (int k = 0; k < 3; ++k) {
       const double* p = ring.positions(tri[k]) + base + chunk;
       for (int c = 0; c < 3; ++c) x[k][c] = LoadLanes(p + c * stride);
+    }
+    for (int c = 0; c < 3; ++c) {  // the edges, as Carrier::Coord forms them
+      x[1][c] = x[1][c] - x[0][c];
+      x[2][c] = x[2][c] - x[0][c];
     }
     if constexpr (K == ProjKind::kPinholeDistorted) {
       const int s = base + chunk;
@@ -458,17 +465,16 @@ struct ChunkData {
     }
   }
   // Project<K> of the point with weights b, for the kLanes windows of the chunk.
-  SSME_ALWAYS_INLINE void Project(double b0, double b1, double b2, Lanes* u, Lanes* v,
-                                  Lanes* ok) const {
-    const Lanes w0 = Splat(b0), w1 = Splat(b1), w2 = Splat(b2);
+  SSME_ALWAYS_INLINE void Project(double b1, double b2, Lanes* u, Lanes* v, Lanes* ok) const {
+    const Lanes w1 = Splat(b1), w2 = Splat(b2);
     if constexpr (K == ProjKind::kOrtho) {
-      *u = w0 * x[0][0] + w1 * x[1][0] + w2 * x[2][0];
-      *v = w0 * x[0][1] + w1 * x[1][1] + w2 * x[2][1];
+      *u = x[0][0] + w1 * x[1][0] + w2 * x[2][0];
+      *v = x[0][1] + w1 * x[1][1] + w2 * x[2][1];
       *ok = Splat(1.0);
     } else {
-      const Lanes xc = w0 * x[0][0] + w1 * x[1][0] + w2 * x[2][0];
-      const Lanes yc = w0 * x[0][1] + w1 * x[1][1] + w2 * x[2][1];
-      const Lanes z = w0 * x[0][2] + w1 * x[1][2] + w2 * x[2][2];
+      const Lanes xc = x[0][0] + w1 * x[1][0] + w2 * x[2][0];
+      const Lanes yc = x[0][1] + w1 * x[1][1] + w2 * x[2][1];
+      const Lanes z = x[0][2] + w1 * x[1][2] + w2 * x[2][2];
       const Lanes inv = 1.0 / z;
       *ok = z > 0 ? Splat(1.0) : Splat(0.0);
       if constexpr (K == ProjKind::kPinhole) {
@@ -544,7 +550,7 @@ SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PixelRun& run,
   const int pred_stride = kStride > 0 ? kStride : w.pred_ring->stride();
   const Triangle& gtri = w.gt_tris[run.gt_prim];
   const Triangle& ptri = w.pred_tris[run.pred_prim];
-  double gu0[kMaxRun], gv0[kMaxRun], pu0[kMaxRun], pv0[kMaxRun], ok0[kMaxRun];
+  double du0[kMaxRun], dv0[kMaxRun], ok0[kMaxRun];
   ChunkData<G> gd;
   ChunkData<P> pd;
   for (int chunk = 0; chunk < w.npad; chunk += kLanes) {
@@ -558,14 +564,14 @@ SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PixelRun& run,
     Lanes sum = LoadLanes(msum), count = LoadLanes(mcount);
     for (int i = 0; i < run.n; ++i) {
       Lanes gu, gv, gok, pu, pv, pok;
-      gd.Project(run.gb[0][i], run.gb[1][i], run.gb[2][i], &gu, &gv, &gok);
-      pd.Project(run.pb[0][i], run.pb[1][i], run.pb[2][i], &pu, &pv, &pok);
+      gd.Project(run.gb[0][i], run.gb[1][i], &gu, &gv, &gok);
+      pd.Project(run.pb[0][i], run.pb[1][i], &pu, &pv, &pok);
       if (chunk == 0) {  // window h = 0 is x_0
-        gu0[i] = gu[0], gv0[i] = gv[0], pu0[i] = pu[0], pv0[i] = pv[0];
+        du0[i] = pu[0] - gu[0], dv0[i] = pv[0] - gv[0];
         ok0[i] = gok[0] * pok[0];
       }
-      const Lanes ex = (pu - pu0[i]) - (gu - gu0[i]);
-      const Lanes ey = (pv - pv0[i]) - (gv - gv0[i]);
+      const Lanes ex = (pu - gu) - du0[i];
+      const Lanes ey = (pv - gv) - dv0[i];
       const Lanes v = ok0[i] * gok * pok * present;
       const Lanes e = Sqrt(ex * ex + ey * ey);
       sum += Select(v, e, Splat(0.0));
@@ -691,12 +697,10 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
           run.slot = last_mask;
         }
         // The weights as the Carrier computes them.
-        run.gb[0][run.n] = 1.0 - static_cast<double>(g.u) - static_cast<double>(g.v);
-        run.gb[1][run.n] = g.u;
-        run.gb[2][run.n] = g.v;
-        run.pb[0][run.n] = 1.0 - static_cast<double>(p.u) - static_cast<double>(p.v);
-        run.pb[1][run.n] = p.u;
-        run.pb[2][run.n] = p.v;
+        run.gb[0][run.n] = g.u;
+        run.gb[1][run.n] = g.v;
+        run.pb[0][run.n] = p.u;
+        run.pb[1][run.n] = p.v;
         ++run.n;
         continue;
       }
