@@ -55,22 +55,44 @@ struct HeadModel {
   }
 
   // Head-centred surface point at frame t (mm), then rigid head motion and the camera offset.
-  Eigen::Vector3d Point(const Eigen::Vector2d& p, double t) const {
+  // The terms that do not depend on t are computed once per vertex (Precompute): the source then
+  // costs about what reading a frame from disk does, and the same doubles come out.
+  struct Rest {
+    Eigen::Vector3d x;  // head-centred point without the mouth motion
+    double mouth;       // weight of the mouth motion
+  };
+  Rest RestPoint(const Eigen::Vector2d& p) const {
     const double u = p.x(), w = p.y();
     const double r = 1 + bump * std::sin(5 * u) * std::cos(4 * w);
-    Eigen::Vector3d x(110 * r * std::cos(w) * std::sin(u), -165 * r * std::sin(w),
-                      -100 * r * std::cos(w) * std::cos(u));
+    return {Eigen::Vector3d(110 * r * std::cos(w) * std::sin(u), -165 * r * std::sin(w),
+                            -100 * r * std::cos(w) * std::cos(u)),
+            std::exp(-(u * u) / 0.15 - (w + 0.45) * (w + 0.45) / 0.03)};
+  }
+  void Precompute() {
+    rest.clear();
+    for (const auto& p : params) rest.push_back(RestPoint(p));
+  }
+  // The vertices of frame t.
+  std::vector<Eigen::Vector3f> Frame(double t) const {
     // Non-rigid: a "mouth" that opens and closes once per second.
-    const double mouth = std::exp(-(u * u) / 0.15 - (w + 0.45) * (w + 0.45) / 0.03);
-    x.y() += 6 * std::sin(2 * kPi * (t - lag) / 30) * mouth;
+    const double mouth_amp = 6 * std::sin(2 * kPi * (t - lag) / 30);
     const double yaw = yaw_amp * std::sin(2 * kPi * (t - lag) / 90);
     const double pitch = 0.08 * std::sin(2 * kPi * (t - lag) / 70);
     const Eigen::Matrix3d R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) *
                                Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
                                   .toRotationMatrix();
-    return R * x + Eigen::Vector3d(8 * std::sin(2 * kPi * t / 120), 5 * std::sin(2 * kPi * t / 80),
-                                   1000 + 15 * std::sin(2 * kPi * t / 100));
+    const Eigen::Vector3d offset(8 * std::sin(2 * kPi * t / 120), 5 * std::sin(2 * kPi * t / 80),
+                                 1000 + 15 * std::sin(2 * kPi * t / 100));
+    std::vector<Eigen::Vector3f> vertices;
+    vertices.reserve(rest.size());
+    for (const Rest& r : rest) {
+      Eigen::Vector3d x = r.x;
+      x.y() += mouth_amp * r.mouth;
+      vertices.push_back((R * x + offset).cast<float>());
+    }
+    return vertices;
   }
+  std::vector<Rest> rest;  // per vertex, from Precompute()
 };
 
 class ProceduralSource : public FrameSource {
@@ -81,8 +103,7 @@ class ProceduralSource : public FrameSource {
   MeshFrame LoadFrame(size_t t) const override {
     MeshFrame f;
     f.camera = MultifaceLikeCamera();
-    f.vertices.reserve(model_.params.size());
-    for (const auto& p : model_.params) f.vertices.push_back(model_.Point(p, t).cast<float>());
+    f.vertices = model_.Frame(static_cast<double>(t));
     return f;
   }
   const std::vector<Triangle>& Triangles() const override { return model_.triangles; }
@@ -123,8 +144,10 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "thread counts to run, in order");
   CLI11_PARSE(app, argc, argv);
 
-  const HeadModel gt_model(73, 100, 0.03, 0.20, 0.0);     // 7300 vertices, 14256 triangles
-  const HeadModel pred_model(50, 100, 0.025, 0.19, 0.3);  // 5000 vertices, other triangulation
+  HeadModel gt_model(73, 100, 0.03, 0.20, 0.0);     // 7300 vertices, 14256 triangles
+  HeadModel pred_model(50, 100, 0.025, 0.19, 0.3);  // 5000 vertices, other triangulation
+  gt_model.Precompute();
+  pred_model.Precompute();
   const ProceduralSource gt(gt_model, frames), pred(pred_model, frames);
 
   SsmeInput input;
