@@ -107,6 +107,8 @@ class MeshRing {
     dist_.assign(stride_ * 8, 0);
     cameras_.resize(slots_);
     view_float_.resize(slots_);
+    zmin_.assign(stride_, 0);
+    zmax_.assign(stride_, 0);
   }
 
   size_t num_vertices() const { return num_vertices_; }
@@ -143,6 +145,7 @@ class MeshRing {
     std::vector<Eigen::Vector3f>& view = view_float_[slot];
     view.resize(num_vertices_);
     const int stride = stride_;
+    double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
     for (size_t i = 0; i < num_vertices_; ++i) {
       const Eigen::Vector3f& x = frame.vertices[i];
       if (!x.allFinite()) {
@@ -154,6 +157,8 @@ class MeshRing {
             fmt::format("{} frame {}: vertex {} is not finite in view space", what_, name, i));
       }
       view[i] = v.cast<float>();
+      zmin = std::min(zmin, v.z());
+      zmax = std::max(zmax, v.z());
       const Eigen::Vector3d carried =
           homogeneous ? Eigen::Vector3d(fx * v.x() + cx * v.z(), fy * v.y() + cy * v.z(), v.z())
                       : v;
@@ -162,7 +167,23 @@ class MeshRing {
         for (int s = slot; s < stride; s += slots_) p[c * stride + s] = carried[c];
       }
     }
-    for (int s = slot; s < stride_; s += slots_) present_[s] = 1;
+    for (int s = slot; s < stride_; s += slots_) {
+      present_[s] = 1;
+      zmin_[s] = zmin;
+      zmax_[s] = zmax;
+    }
+  }
+
+  // Whether every vertex of the slots [base, base + n) (present or not: their positions are read
+  // either way) has view depth z >= zmin > 1e-3 zmax > 0, or the slot is orthographic. Then every
+  // point carried with Embree's weights (u, v >= 0, u + v <= 1 up to float rounding) has z > 0,
+  // by a margin far above the rounding of the edge form, and Project's ok is 1.
+  bool InFront(int base, int n) const {
+    for (int s = base; s < base + n; ++s) {
+      if (kind_[s] == ProjKind::kOrtho) continue;
+      if (!(zmin_[s] > 0 && zmin_[s] > 1e-3 * zmax_[s])) return false;
+    }
+    return true;
   }
 
   bool Present(size_t t) const { return present_[t % slots_] != 0; }
@@ -247,7 +268,8 @@ class MeshRing {
   std::vector<uint8_t> present_;
   std::vector<ProjKind> kind_;
   std::vector<double> fx_, fy_, cx_, cy_;
-  std::vector<double> dist_;  // [coefficient][stride_]
+  std::vector<double> dist_;         // [coefficient][stride_]
+  std::vector<double> zmin_, zmax_;  // [stride_]: view depth range of the slot's vertices
   std::vector<Camera> cameras_;
   std::vector<std::vector<Eigen::Vector3f>> view_float_;
 };
@@ -533,6 +555,7 @@ struct FrameWork {
   const MeshRing* gt_ring;
   const MeshRing* pred_ring;
   ProjKind gt_kind, pred_kind;
+  bool in_front;  // MeshRing::InFront for both meshes over the slots the kernel reads
   int base, hmax, nh;
   int npad, nh_pad;  // PaddedWindows(hmax), PaddedWindows(nh)
   uint32_t region_bits;
@@ -543,7 +566,9 @@ struct FrameWork {
   int flow_h;
 };
 
-template <ProjKind G, ProjKind P, int kStride>
+// kInFront (FrameWork::in_front): ok = 1 in every lane of both meshes, so v = ok0 present, which
+// is ok0 gok pok present with gok = pok = 1: the same bits without the per-lane depth tests.
+template <ProjKind G, ProjKind P, int kStride, bool kInFront>
 SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PixelRun& run, double* mask_sum,
                                         double* mask_count, int nh_pad) {
   const int stride = kStride > 0 ? kStride : w.gt_ring->stride();
@@ -568,11 +593,11 @@ SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PixelRun& run,
       pd.Project(run.pb[0][i], run.pb[1][i], &pu, &pv, &pok);
       if (chunk == 0) {  // window h = 0 is x_0
         du0[i] = pu[0] - gu[0], dv0[i] = pv[0] - gv[0];
-        ok0[i] = gok[0] * pok[0];
+        ok0[i] = kInFront ? 1.0 : gok[0] * pok[0];
       }
       const Lanes ex = (pu - gu) - du0[i];
       const Lanes ey = (pv - gv) - dv0[i];
-      const Lanes v = ok0[i] * gok * pok * present;
+      const Lanes v = kInFront ? ok0[i] * present : ok0[i] * gok * pok * present;
       const Lanes e = Sqrt(ex * ex + ey * ey);
       sum += Select(v, e, Splat(0.0));
       count += v;
@@ -582,35 +607,36 @@ SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PixelRun& run,
   }
 }
 
-template <ProjKind G, int kStride>
+template <ProjKind G, int kStride, bool kInFront>
 SSME_ALWAYS_INLINE void FusedRun(const FrameWork& w, const PixelRun& run, ThreadScratch* s,
                                  int nh_pad) {
   double* sum = s->mask_sum.data();
   double* count = s->mask_count.data();
   switch (w.pred_kind) {
     case ProjKind::kPinhole:
-      CarryCompareRun<G, ProjKind::kPinhole, kStride>(w, run, sum, count, nh_pad);
+      CarryCompareRun<G, ProjKind::kPinhole, kStride, kInFront>(w, run, sum, count, nh_pad);
       break;
     case ProjKind::kPinholeDistorted:
-      CarryCompareRun<G, ProjKind::kPinholeDistorted, kStride>(w, run, sum, count, nh_pad);
+      CarryCompareRun<G, ProjKind::kPinholeDistorted, kStride, kInFront>(w, run, sum, count,
+                                                                         nh_pad);
       break;
     default:
-      CarryCompareRun<G, ProjKind::kOrtho, kStride>(w, run, sum, count, nh_pad);
+      CarryCompareRun<G, ProjKind::kOrtho, kStride, kInFront>(w, run, sum, count, nh_pad);
   }
 }
 
-template <int kStride>
+template <int kStride, bool kInFront>
 SSME_ALWAYS_INLINE void FusedRun(const FrameWork& w, const PixelRun& run, ThreadScratch* s,
                                  int nh_pad) {
   switch (w.gt_kind) {
     case ProjKind::kPinhole:
-      FusedRun<ProjKind::kPinhole, kStride>(w, run, s, nh_pad);
+      FusedRun<ProjKind::kPinhole, kStride, kInFront>(w, run, s, nh_pad);
       break;
     case ProjKind::kPinholeDistorted:
-      FusedRun<ProjKind::kPinholeDistorted, kStride>(w, run, s, nh_pad);
+      FusedRun<ProjKind::kPinholeDistorted, kStride, kInFront>(w, run, s, nh_pad);
       break;
     default:
-      FusedRun<ProjKind::kOrtho, kStride>(w, run, s, nh_pad);
+      FusedRun<ProjKind::kOrtho, kStride, kInFront>(w, run, s, nh_pad);
   }
 }
 
@@ -644,9 +670,13 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
   auto flush = [&]() SSME_ALWAYS_INLINE_LAMBDA {
     if (run.n == 0) return;
     if (fixed_stride) {
-      FusedRun<kFixedStride>(w, run, s, nh_pad);
+      if (w.in_front) {
+        FusedRun<kFixedStride, true>(w, run, s, nh_pad);
+      } else {
+        FusedRun<kFixedStride, false>(w, run, s, nh_pad);
+      }
     } else {
-      FusedRun<0>(w, run, s, nh_pad);
+      FusedRun<0, false>(w, run, s, nh_pad);
     }
     run.n = 0;
   };
@@ -909,6 +939,7 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
                          &pred_ring,
                          gt_kind,
                          pred_kind,
+                         gt_ring.InFront(base, npad) && pred_ring.InFront(base, npad),
                          base,
                          hmax,
                          nh,

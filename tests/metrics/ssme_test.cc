@@ -505,6 +505,35 @@ TEST_CASE("fused and general kernel paths are bit-identical", "[ssme]") {
   }
 }
 
+TEST_CASE("carried points behind the camera: fused and general paths agree", "[ssme]") {
+  // The prediction moves towards the camera and through it, tilted so that its far side crosses
+  // z = 0 frames after its near side: windows then mix carried points in front of the camera with
+  // points behind it (ok = 0), which the fused pass must mask exactly as the general one does.
+  const Grid a = BigPlane(13, false);
+  const Grid b = BigPlane(8, true);
+  const int frames = 12;
+  const auto gt = MakeSource(a, frames, Translate(0.5), Cam());
+  const Motion through = [](const Eigen::Vector3d& x, int t, int) {
+    return Eigen::Vector3d(x.x(), x.y(), kZ - 2.2 * t + 0.5 * x.x());
+  };
+  const auto pred = MakeSource(b, frames, through, Cam());
+  SsmeOptions fast = Opts(9), general = Opts(9);
+  for (int t = 0; t < frames; ++t) general.error_map_frames.push_back(t);
+  const auto r1 = Run(gt, pred, fast);
+  const auto r2 = Run(gt, pred, general);
+  REQUIRE(r1.regions[0].ssme.has_value());
+  CHECK(r1.regions[0].ssme == r2.regions[0].ssme);
+  CHECK(r1.regions[0].ssme_h == r2.regions[0].ssme_h);
+  CHECK(r1.pixel_windows == r2.pixel_windows);
+  // Not vacuous: some pixels keep only part of their windows (the others went behind the camera).
+  int partly_masked = 0;
+  for (const ErrorMap& m : r2.error_maps) {
+    const int hmax = std::min(9, frames - 1 - m.frame);
+    for (int n : m.windows) partly_masked += n > 0 && n < hmax;
+  }
+  CHECK(partly_masked > 20);
+}
+
 TEST_CASE("stride sample grid", "[ssme]") {
   const SampleGrid g1(kW, kH, 1);
   CHECK(g1.cols == kW);
