@@ -319,8 +319,9 @@ class TileStream {
   }
 
   // Casts the queued rays, writes their hits to the tile whose first sample is `tile_out`, and
-  // returns the tile's samples that hit as bits. `rays` counts the rays given to Embree.
-  uint64_t Cast(RayHit* tile_out, uint64_t* rays) {
+  // returns as bits the tile's samples that hit a triangle whose `wanted` entry is non-zero (any
+  // triangle without `wanted`). `rays` counts the rays given to Embree.
+  uint64_t Cast(RayHit* tile_out, uint64_t* rays, const uint8_t* wanted = nullptr) {
     uint64_t hit_bits = 0;
     const unsigned n = n_;
     if (n == 0) return hit_bits;
@@ -335,7 +336,8 @@ class TileStream {
       h.prim = hit ? r.hit.primID : kNoHit;
       h.u = hit ? r.hit.u : 0.0f;
       h.v = hit ? r.hit.v : 0.0f;
-      hit_bits |= uint64_t{hit} << slot;
+      const bool keep = hit && (wanted == nullptr || wanted[r.hit.primID] != 0);
+      hit_bits |= uint64_t{keep} << slot;
     }
     return hit_bits;
   }
@@ -415,7 +417,8 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
 }
 
 PairCastStats CastGtAndPrediction(const CastTarget& gt, const CastTarget& pred,
-                                  const SampleGrid& grid, int num_threads) {
+                                  const SampleGrid& grid, int num_threads,
+                                  const uint8_t* gt_triangles_wanted) {
   PairCastStats stats;
   if (gt.hits->size() != grid.Size() ||
       (pred.scene != nullptr && pred.hits->size() != grid.Size())) {
@@ -451,7 +454,8 @@ PairCastStats CastGtAndPrediction(const CastTarget& gt, const CastTarget& pred,
       },
       [&](Streams& s, int ta, int tb, int ea, int eb, uint64_t* tile_rays) {
         s.gt.Fill(ta, tb, ea, eb, ~uint64_t{0}, gt_out);
-        const uint64_t gt_hit = s.gt.Cast(gt_out + grid.Index(ta, tb), &tile_rays[0]);
+        const uint64_t gt_hit =
+            s.gt.Cast(gt_out + grid.Index(ta, tb), &tile_rays[0], gt_triangles_wanted);
         if (pred_out == nullptr) return;
         // The prediction's rays only where the GT hit (SPEC 2.1 compares flows there only), in
         // the part of the tile inside the prediction's rect.

@@ -130,12 +130,17 @@ struct PairCastStats {
 // the samples the GT hit, so the prediction's rays are cast exactly there:
 //   gt:   as CastRays(gt).
 //   pred: rect = (the rect CastRays(pred) would use) clipped to gt.rect (empty without a
-//         prediction); inside it, a miss where the GT missed, else the prediction's nearest hit
-//         as CastRays computes it. Entries outside it are left untouched.
+//         prediction); inside it, a miss where the GT missed (or hit an unwanted triangle, see
+//         below), else the prediction's nearest hit as CastRays computes it. Entries outside it
+//         are left untouched.
 // The casts share one loop over the GT's 8x8 tiles: a tile's GT rays are cast, then the
 // prediction's rays at the tile's samples the GT hit, so the GT hits are read from the tile just
 // cast rather than from memory.
+// With `gt_triangles_wanted` (one entry per GT triangle), the prediction's rays are cast only at
+// the samples whose GT hit lies on a triangle with a non-zero entry; the other samples of the rect
+// get a prediction miss (the SSME uses this to skip GT pixels that belong to no region).
 PairCastStats CastGtAndPrediction(const CastTarget& gt, const CastTarget& pred,
-                                  const SampleGrid& grid, int num_threads);
+                                  const SampleGrid& grid, int num_threads,
+                                  const uint8_t* gt_triangles_wanted = nullptr);
 
 }  // namespace ssme

@@ -860,6 +860,15 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
                                  input.gt_vertex_regions.size(), gt_ring.num_vertices()));
   }
   const uint32_t* vertex_regions = input.gt_vertex_regions.data();
+  // GT triangles with a vertex in some region. A GT pixel on any other triangle belongs to no
+  // region (SPEC 2.4 labels it by one of its triangle's vertices), so unless its frame has an
+  // error map it needs no predicted ray: the cast skips it (CastGtAndPrediction).
+  std::vector<uint8_t> gt_tri_in_region(gt_tris.size(), 0);
+  if (num_frames > 0) {
+    for (size_t i = 0; i < gt_tris.size(); ++i) {
+      for (uint32_t v : gt_tris[i]) gt_tri_in_region[i] |= (vertex_regions[v] & region_bits) != 0;
+    }
+  }
 
   for (size_t t = 0; t < num_frames; ++t) {
     if (t > 0 && t + nh < num_frames) {
@@ -886,10 +895,13 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
       clock = std::chrono::steady_clock::now();
       const Camera& gt_camera = gt_ring.camera(t);
       const Camera& pred_camera = pred_ring.camera(t);
+      const bool has_map =
+          std::find(options.error_map_frames.begin(), options.error_map_frames.end(),
+                    static_cast<int>(t)) != options.error_map_frames.end();
       const PairCastStats stats = CastGtAndPrediction(
           CastTarget{&*gt_scene, &gt_camera, &gt_table, &gt_hits},
           CastTarget{pred_present ? &*pred_scene : nullptr, &pred_camera, &pred_table, &pred_hits},
-          grid, threads);
+          grid, threads, has_map ? nullptr : gt_tri_in_region.data());
       result.timing.cast += Seconds(clock);
       gt_rect = stats.gt.rect;
       pred_rect = stats.pred.rect;

@@ -214,8 +214,10 @@ bool SameHit(const RayHit& x, const RayHit& y) {
 // CastGtAndPrediction against two separate CastRays calls: the GT hits are the same, and the
 // prediction's are the same where the GT hit, misses elsewhere in the clipped rect, and untouched
 // outside it.
+// With `wanted` (per GT triangle), only GT hits on wanted triangles get a predicted ray.
 void ComparePairWithSeparateCasts(const Scene& gt_mesh, const Camera& gt_cam,
-                                  const Scene& pred_mesh, const Camera& pred_cam) {
+                                  const Scene& pred_mesh, const Camera& pred_cam,
+                                  const std::vector<uint8_t>& wanted = {}) {
   const SampleGrid grid(96, 72, 1);
   const RayHit sentinel{12345u, -1, -1};
   const ViewScene gt_scene(gt_mesh.vertices, gt_mesh.triangles);
@@ -227,7 +229,8 @@ void ComparePairWithSeparateCasts(const Scene& gt_mesh, const Camera& gt_cam,
   std::vector<RayHit> gt_hits(grid.Size(), sentinel), pred_hits(grid.Size(), sentinel);
   const PairCastStats pair =
       CastGtAndPrediction(CastTarget{&gt_scene, &gt_cam, &t3, &gt_hits},
-                          CastTarget{&pred_scene, &pred_cam, &t4, &pred_hits}, grid, 2);
+                          CastTarget{&pred_scene, &pred_cam, &t4, &pred_hits}, grid, 2,
+                          wanted.empty() ? nullptr : wanted.data());
   CHECK(pair.gt.rays == gs.rays);
   CHECK(pair.gt.rect.a0 == gs.rect.a0);
   CHECK(pair.gt.rect.b1 == gs.rect.b1);
@@ -242,7 +245,8 @@ void ComparePairWithSeparateCasts(const Scene& gt_mesh, const Camera& gt_cam,
     for (int a = 0; a < grid.cols; ++a) {
       const size_t i = grid.Index(a, b);
       REQUIRE(SameHit(gt_hits[i], gt_ref[i]));
-      const bool gt_hit = gs.rect.Contains(a, b) && gt_ref[i].prim != kNoHit;
+      const bool gt_hit = gs.rect.Contains(a, b) && gt_ref[i].prim != kNoHit &&
+                          (wanted.empty() || wanted[gt_ref[i].prim] != 0);
       if (!pr.Contains(a, b)) {
         CHECK(SameHit(pred_hits[i], sentinel));
       } else if (gt_hit) {
@@ -255,7 +259,7 @@ void ComparePairWithSeparateCasts(const Scene& gt_mesh, const Camera& gt_cam,
     }
   }
   CHECK(pair.pred.rays == gt_hit_in_pred_rect);  // undistorted or orthographic: no culled rays
-  CHECK(both > 100);
+  CHECK(both > 20);
 
   // Without a prediction only the GT is cast.
   std::vector<RayHit> untouched(grid.Size(), sentinel);
@@ -274,6 +278,8 @@ TEST_CASE("the paired cast equals separate casts where the GT hit", "[raycast]")
   Scene moved = TestScene();
   for (auto& v : moved.vertices) v += Eigen::Vector3f(0.8f, 0.5f, 0.3f);
   ComparePairWithSeparateCasts(TestScene(), cam, moved, cam);
+  // Only the GT hits on the two far triangles get a predicted ray.
+  ComparePairWithSeparateCasts(TestScene(), cam, moved, cam, {0, 1, 1});
   // Prediction in screen space with an orthographic camera: a large triangle and a small one.
   Scene screen;
   screen.vertices = {{30, 10, 3}, {95, 30, 4}, {40, 70, 2}, {0, 0, 1}, {20, 0, 1}, {0, 20, 1}};

@@ -534,6 +534,38 @@ TEST_CASE("carried points behind the camera: fused and general paths agree", "[s
   CHECK(partly_masked > 20);
 }
 
+TEST_CASE("GT pixels outside every region get no predicted ray", "[ssme]") {
+  // Vertices with x > 1 belong to no region: triangles with all three of them need no predicted
+  // ray (the pixel's region mask is 0 whatever its weights). The skip must not change any result:
+  // frames with an error map cast every predicted ray, so the two runs compare it.
+  const Grid a = BigPlane(13, false);
+  const Grid b = BigPlane(8, true);
+  const int frames = 8;
+  const auto gt = MakeSource(a, frames, Translate(0.5), Cam());
+  const auto pred = MakeSource(b, frames, Translate(0.7, Eigen::Vector3d(0.1, 0, 0)), Cam());
+  std::vector<uint32_t> masks(a.local.size());
+  for (size_t i = 0; i < masks.size(); ++i) {
+    masks[i] = a.local[i].x() > 1 ? 0u : (a.local[i].y() < 0 ? 1u : 3u);
+  }
+  const std::vector<SsmeRegionInput> regions = {{"face", true}, {"up", true}};
+  SsmeOptions skip = Opts(5), all = Opts(5);
+  for (int t = 0; t < frames; ++t) all.error_map_frames.push_back(t);
+  const auto r1 = Run(gt, pred, skip, masks, regions);
+  const auto r2 = Run(gt, pred, all, masks, regions);
+  for (size_t r = 0; r < regions.size(); ++r) {
+    REQUIRE(r1.regions[r].ssme.has_value());
+    CHECK(r1.regions[r].ssme == r2.regions[r].ssme);
+    CHECK(r1.regions[r].ssme_h == r2.regions[r].ssme_h);
+    CHECK(r1.regions[r].gt_pixels == r2.regions[r].gt_pixels);
+    CHECK(r1.regions[r].both_pixels == r2.regions[r].both_pixels);
+  }
+  // (pixel_windows differs: error maps also carry the pixels outside every region.)
+  // Rays: the GT's, plus the prediction's at about 70% of the GT hits instead of all of them
+  // (about 30% of the GT pixels lie on triangles right of x = 1).
+  CHECK(r1.rays_cast < 0.9 * r2.rays_cast);
+  CHECK(r1.rays_cast > 0.7 * r2.rays_cast);
+}
+
 TEST_CASE("stride sample grid", "[ssme]") {
   const SampleGrid g1(kW, kH, 1);
   CHECK(g1.cols == kW);
