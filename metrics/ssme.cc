@@ -73,16 +73,6 @@ constexpr int kFixedStride = 2 * kFixedSlots + kLanes;
 
 enum class ProjKind : uint8_t { kPinhole, kPinholeDistorted, kOrtho, kMixed };
 
-// Same expression as Distortion::Apply (core/camera.cc), inlined for the hot loop.
-inline void Distort(const double* c, double x, double y, double* xd, double* yd) {
-  const double k1 = c[0], k2 = c[1], p1 = c[2], p2 = c[3], k3 = c[4], k4 = c[5], k5 = c[6],
-               k6 = c[7];
-  const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
-  const double radial = (1 + k1 * r2 + k2 * r4 + k3 * r6) / (1 + k4 * r2 + k5 * r4 + k6 * r6);
-  *xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
-  *yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
-}
-
 // The last N_H + 1 frames of one mesh, in view space (double, for carrying; homogeneous pixel
 // coordinates for undistorted pinhole frames) and as float view vertices (for the Embree scene of
 // the frame being evaluated). Positions are stored vertex-major
@@ -285,118 +275,6 @@ class MeshRing {
 #define SSME_ALWAYS_INLINE inline __attribute__((always_inline))
 #define SSME_ALWAYS_INLINE_LAMBDA __attribute__((always_inline))
 
-// One hit (triangle, Embree (u, v)) of `ring`, carried over the slots base, base+1, ...:
-// X(h) = sum_k b_k V_{t+h}[tri_k] = V_0 + u (V_1 - V_0) + v (V_2 - V_0), per coordinate (the
-// edge form: 2 multiplications instead of 3, equal up to rounding; Embree's own parametrization
-// of the hit). Undistorted pinhole frames are stored in
-// homogeneous pixel coordinates (MeshRing), so their projection is u = x * (1/z), v = y * (1/z):
-// it commutes with the barycentric sum because it is linear before the division.
-struct Carrier {
-  double b1, b2;
-  const double* __restrict x0;
-  const double* __restrict x1;
-  const double* __restrict x2;
-  int stride;
-  // The distorted projection's per-slot intrinsics are read through the ring (Slot), not kept as
-  // pointers: most windows never use them, and setting up 12 pointers per pixel and mesh was ~7%
-  // of the kernel's instructions.
-  const MeshRing* ring;
-  int base;
-
-  SSME_ALWAYS_INLINE Carrier(const MeshRing& ring_, const Triangle& tri, const RayHit& hit,
-                             int base_)
-      : b1(hit.u),
-        b2(hit.v),
-        x0(ring_.positions(tri[0]) + base_),
-        x1(ring_.positions(tri[1]) + base_),
-        x2(ring_.positions(tri[2]) + base_),
-        stride(ring_.stride()),
-        ring(&ring_),
-        base(base_) {}
-  // Window h's entry of a per-slot array of the ring (fx(), dist(k), ...).
-  SSME_ALWAYS_INLINE double Slot(const double* per_slot, int h) const { return per_slot[base + h]; }
-  // kStride: the ring's stride if known at compile time, else 0.
-  template <int kStride = 0>
-  SSME_ALWAYS_INLINE double Coord(int c, int h) const {
-    const int o = c * (kStride > 0 ? kStride : stride) + h;
-    return x0[o] + b1 * (x1[o] - x0[o]) + b2 * (x2[o] - x0[o]);
-  }
-};
-
-// Projection of the carried point of window h under a frame of kind K: ok = 1 if it has one, else
-// 0 (then u, v are meaningless, maybe inf or NaN, and masked by ok).
-template <ProjKind K, int kStride = 0>
-SSME_ALWAYS_INLINE void Project(const Carrier& c, int h, double* u, double* v, double* ok) {
-  if constexpr (K == ProjKind::kOrtho) {
-    *u = c.Coord<kStride>(0, h);
-    *v = c.Coord<kStride>(1, h);
-    *ok = 1;
-  } else {
-    const double xc = c.Coord<kStride>(0, h), yc = c.Coord<kStride>(1, h),
-                 z = c.Coord<kStride>(2, h);
-    const double inv = 1.0 / z;
-    *ok = z > 0 ? 1.0 : 0.0;
-    if constexpr (K == ProjKind::kPinhole) {
-      *u = xc * inv;
-      *v = yc * inv;
-    } else {
-      const double x = xc * inv, y = yc * inv;
-      // Distortion::Apply (core/camera.cc), written out so that it vectorizes.
-      const MeshRing& r = *c.ring;
-      const double k1 = c.Slot(r.dist(0), h), k2 = c.Slot(r.dist(1), h), p1 = c.Slot(r.dist(2), h),
-                   p2 = c.Slot(r.dist(3), h), k3 = c.Slot(r.dist(4), h), k4 = c.Slot(r.dist(5), h),
-                   k5 = c.Slot(r.dist(6), h), k6 = c.Slot(r.dist(7), h);
-      const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
-      const double radial = (1 + k1 * r2 + k2 * r4 + k3 * r6) / (1 + k4 * r2 + k5 * r4 + k6 * r6);
-      const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
-      const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
-      *u = c.Slot(r.fx(), h) * xd + c.Slot(r.cx(), h);
-      *v = c.Slot(r.fy(), h) * yd + c.Slot(r.cy(), h);
-    }
-  }
-}
-
-// x_h = proj_{C_{t+h}}(X(h)) and ok[h] for h = 0..npad-1 (npad a multiple of kLanes), for a
-// window whose frames may have different camera kinds (slot by slot), or into arrays for the
-// error maps. Same arithmetic as Project<K>, so both paths give the same bits.
-SSME_ALWAYS_INLINE void CarryAndProject(const MeshRing& ring, const Carrier& c, int base, int npad,
-                                        ProjKind kind, double* __restrict us, double* __restrict vs,
-                                        double* __restrict ok) {
-  switch (kind) {
-    case ProjKind::kPinhole:
-      for (int h = 0; h < npad; ++h) Project<ProjKind::kPinhole>(c, h, &us[h], &vs[h], &ok[h]);
-      break;
-    case ProjKind::kPinholeDistorted:
-      for (int h = 0; h < npad; ++h) {
-        Project<ProjKind::kPinholeDistorted>(c, h, &us[h], &vs[h], &ok[h]);
-      }
-      break;
-    case ProjKind::kOrtho:
-      for (int h = 0; h < npad; ++h) Project<ProjKind::kOrtho>(c, h, &us[h], &vs[h], &ok[h]);
-      break;
-    default:  // frames of the window with different camera kinds
-      for (int h = 0; h < npad; ++h) {
-        const int s = base + h;
-        if (!ring.present()[s]) {
-          ok[h] = 0;
-          us[h] = vs[h] = 0;
-          continue;
-        }
-        switch (ring.kinds()[s]) {
-          case ProjKind::kOrtho:
-            Project<ProjKind::kOrtho>(c, h, &us[h], &vs[h], &ok[h]);
-            break;
-          case ProjKind::kPinhole:
-            Project<ProjKind::kPinhole>(c, h, &us[h], &vs[h], &ok[h]);
-            break;
-          default:
-            Project<ProjKind::kPinholeDistorted>(c, h, &us[h], &vs[h], &ok[h]);
-        }
-        if (ok[h] == 0) us[h] = vs[h] = 0;
-      }
-  }
-}
-
 // err[h] = |f_{t:t+h} - f'_{t:t+h}|_2 and valid[h] = 1 where both carried points project at t
 // and t + h and present[h] = 1 (the predicted frame t + h is present, h in 1..hmax); err = 0,
 // valid = 0 elsewhere (h = 0..npad-1; present[0] = 0 and present[h > hmax] = 0).
@@ -425,9 +303,9 @@ SSME_ALWAYS_INLINE void CompareFlows(int npad, const double* __restrict gu,
 // compared and accumulated (msum[h] += err[h], mcount[h] += valid[h]) without going through
 // memory. One vertex load per coordinate per pixel bound the per-pixel kernel (sharing the loads
 // of one vertex for all three cut it by 18%). Written with GCC vector types, so each clone of
-// ProcessBlock gets its own width; the operations and their order are those of Project and
-// CompareFlows, and x_0 is lane 0 of the first chunk, so the results are bit-identical to the
-// general path.
+// ProcessBlock gets its own width; the projections are ChunkData's, as in the general path, the
+// comparison's operations and their order are those of CompareFlows, and x_0 is lane 0 of the
+// first chunk, so the results are bit-identical to the general path.
 typedef double Lanes __attribute__((vector_size(kLanes * sizeof(double))));
 
 SSME_ALWAYS_INLINE Lanes LoadLanes(const double* p) {
@@ -460,8 +338,12 @@ struct PixelRun {
   double gb[2][kMaxRun], pb[2][kMaxRun];
 };
 
-// One triangle's coordinates over one chunk of windows, and the per-slot intrinsics the kind K
-// needs.
+// One hit's carried point over one chunk of kLanes windows (slots base + chunk ...), projected by
+// a frame of kind K, for both passes. The point is X(h) = sum_k b_k V_{t+h}[tri_k], formed as
+// V_0 + u (V_1 - V_0) + v (V_2 - V_0) with Embree's (u, v) (2 multiplications per coordinate
+// instead of 3; equal up to rounding). Undistorted pinhole frames are stored in homogeneous pixel
+// coordinates (MeshRing), so their projection is u = x (1/z), v = y (1/z): it commutes with the
+// barycentric sum because it is linear before the division.
 template <ProjKind K>
 struct ChunkData {
   Lanes x[3][3];  // [0][c]: vertex 0; [1][c], [2][c]: the edges from it to vertices 1 and 2
@@ -472,7 +354,7 @@ struct ChunkData {
       const double* p = ring.positions(tri[k]) + base + chunk;
       for (int c = 0; c < 3; ++c) x[k][c] = LoadLanes(p + c * stride);
     }
-    for (int c = 0; c < 3; ++c) {  // the edges, as Carrier::Coord forms them
+    for (int c = 0; c < 3; ++c) {  // the edges
       x[1][c] = x[1][c] - x[0][c];
       x[2][c] = x[2][c] - x[0][c];
     }
@@ -486,7 +368,8 @@ struct ChunkData {
       cx = LoadLanes(ring.cx() + s), cy = LoadLanes(ring.cy() + s);
     }
   }
-  // Project<K> of the point with weights b, for the kLanes windows of the chunk.
+  // The projection of the point with Embree weights (b1, b2) = (u, v) in every window of the
+  // chunk: ok = 1 where it has one, else 0 (then u, v are meaningless, maybe inf or NaN).
   SSME_ALWAYS_INLINE void Project(double b1, double b2, Lanes* u, Lanes* v, Lanes* ok) const {
     const Lanes w1 = Splat(b1), w2 = Splat(b2);
     if constexpr (K == ProjKind::kOrtho) {
@@ -514,6 +397,55 @@ struct ChunkData {
     }
   }
 };
+
+// x_h and ok[h] of one hit for h = 0..npad-1 (npad a multiple of kLanes) into arrays: the general
+// pass (error maps; windows whose frames have different camera kinds, projected slot by slot).
+template <ProjKind K>
+SSME_ALWAYS_INLINE void ProjectChunk(const MeshRing& ring, const Triangle& tri, const RayHit& hit,
+                                     int base, int chunk, Lanes* u, Lanes* v, Lanes* ok) {
+  ChunkData<K> d;
+  d.Load(ring, tri, base, chunk, ring.stride());
+  d.Project(hit.u, hit.v, u, v, ok);
+}
+
+SSME_ALWAYS_INLINE void CarryAndProject(const MeshRing& ring, const Triangle& tri,
+                                        const RayHit& hit, int base, int npad, ProjKind kind,
+                                        double* __restrict us, double* __restrict vs,
+                                        double* __restrict ok) {
+  for (int chunk = 0; chunk < npad; chunk += kLanes) {
+    Lanes u{}, v{}, o{};  // {}: every lane is set below, which GCC cannot see for kMixed
+    switch (kind) {
+      case ProjKind::kPinhole:
+        ProjectChunk<ProjKind::kPinhole>(ring, tri, hit, base, chunk, &u, &v, &o);
+        break;
+      case ProjKind::kPinholeDistorted:
+        ProjectChunk<ProjKind::kPinholeDistorted>(ring, tri, hit, base, chunk, &u, &v, &o);
+        break;
+      case ProjKind::kOrtho:
+        ProjectChunk<ProjKind::kOrtho>(ring, tri, hit, base, chunk, &u, &v, &o);
+        break;
+      default: {  // each lane as its slot's kind projects it; missing slots are masked
+        Lanes uk[3], vk[3], ok_k[3];
+        ProjectChunk<ProjKind::kPinhole>(ring, tri, hit, base, chunk, &uk[0], &vk[0], &ok_k[0]);
+        ProjectChunk<ProjKind::kPinholeDistorted>(ring, tri, hit, base, chunk, &uk[1], &vk[1],
+                                                  &ok_k[1]);
+        ProjectChunk<ProjKind::kOrtho>(ring, tri, hit, base, chunk, &uk[2], &vk[2], &ok_k[2]);
+        for (int l = 0; l < kLanes; ++l) {
+          const int s = base + chunk + l;
+          const ProjKind k = ring.kinds()[s];
+          const int i = k == ProjKind::kPinhole ? 0 : k == ProjKind::kOrtho ? 2 : 1;
+          const bool use = ring.present()[s] != 0 && ok_k[i][l] != 0;
+          o[l] = use ? ok_k[i][l] : 0.0;
+          u[l] = use ? uk[i][l] : 0.0;
+          v[l] = use ? vk[i][l] : 0.0;
+        }
+      }
+    }
+    StoreLanes(us + chunk, u);
+    StoreLanes(vs + chunk, v);
+    StoreLanes(ok + chunk, o);
+  }
+}
 
 // Per block of kBlockRows sample rows: sums of |f - f'| and counts per (region, h), and the
 // coverage counts per region. Within the block, windows are first summed per distinct region
@@ -726,7 +658,6 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
           run.pred_prim = p.prim;
           run.slot = last_mask;
         }
-        // The weights as the Carrier computes them.
         run.gb[0][run.n] = g.u;
         run.gb[1][run.n] = g.v;
         run.pb[0][run.n] = p.u;
@@ -736,12 +667,10 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       }
       double* __restrict msum = &s->mask_sum[static_cast<size_t>(last_mask) * nh_pad];
       double* __restrict mcount = &s->mask_count[static_cast<size_t>(last_mask) * nh_pad];
-      const Carrier gc(*w.gt_ring, gtri, g, w.base);
-      const Carrier pc(*w.pred_ring, w.pred_tris[p.prim], p, w.base);
-      CarryAndProject(*w.gt_ring, gc, w.base, npad, w.gt_kind, s->gu.data(), s->gv.data(),
+      CarryAndProject(*w.gt_ring, gtri, g, w.base, npad, w.gt_kind, s->gu.data(), s->gv.data(),
                       s->gok.data());
-      CarryAndProject(*w.pred_ring, pc, w.base, npad, w.pred_kind, s->pu.data(), s->pv.data(),
-                      s->pok.data());
+      CarryAndProject(*w.pred_ring, w.pred_tris[p.prim], p, w.base, npad, w.pred_kind, s->pu.data(),
+                      s->pv.data(), s->pok.data());
       CompareFlows(npad, gu, gv, s->gok.data(), pu, pv, s->pok.data(), w.pred_present_h,
                    s->err.data(), s->valid.data());
       const double gu0 = gu[0], gv0 = gv[0], pu0 = pu[0], pv0 = pv[0];
