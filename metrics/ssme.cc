@@ -329,8 +329,8 @@ SSME_ALWAYS_INLINE Lanes Sqrt(Lanes x) {
 
 constexpr int kMaxRun = 16;
 
-// Pixels of one run: one GT triangle, one predicted triangle, one mask slot; the barycentric
-// weights (b0, b1, b2) of each mesh's hit per pixel.
+// Pixels of one run: one GT triangle, one predicted triangle, one mask slot; Embree's (u, v) of
+// each mesh's hit per pixel ([0]: u, [1]: v).
 struct PixelRun {
   uint32_t gt_prim = kNoHit, pred_prim = kNoHit;
   int slot = -1;
