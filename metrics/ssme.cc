@@ -820,28 +820,8 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
           if (pred_present) pred_scene.emplace(pred_ring.view_float(t), pred_tris);
         });
     result.timing.build += Seconds(clock);
-    {
-      clock = std::chrono::steady_clock::now();
-      const Camera& gt_camera = gt_ring.camera(t);
-      const Camera& pred_camera = pred_ring.camera(t);
-      const bool has_map =
-          std::find(options.error_map_frames.begin(), options.error_map_frames.end(),
-                    static_cast<int>(t)) != options.error_map_frames.end();
-      const PairCastStats stats = CastGtAndPrediction(
-          CastTarget{&*gt_scene, &gt_camera, &gt_table, &gt_hits},
-          CastTarget{pred_present ? &*pred_scene : nullptr, &pred_camera, &pred_table, &pred_hits},
-          grid, threads, has_map ? nullptr : gt_tri_in_region.data());
-      result.timing.cast += Seconds(clock);
-      gt_rect = stats.gt.rect;
-      pred_rect = stats.pred.rect;
-      result.rays_cast += stats.gt.rays + stats.pred.rays;
-    }
-    clock = std::chrono::steady_clock::now();
-
-    const ProjKind gt_kind = gt_ring.WindowKind(base, hmax);
-    const ProjKind pred_kind = pred_ring.WindowKind(base, hmax);
-
-    // Error map of this frame, if requested.
+    // Error map of this frame, if requested (before the cast: a frame with a map casts every
+    // predicted ray).
     ErrorMap* map = nullptr;
     for (int frame : options.error_map_frames) {
       if (frame >= 0 && static_cast<size_t>(frame) == t) {
@@ -860,6 +840,24 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
         break;
       }
     }
+    {
+      clock = std::chrono::steady_clock::now();
+      const Camera& gt_camera = gt_ring.camera(t);
+      const Camera& pred_camera = pred_ring.camera(t);
+      const PairCastStats stats = CastGtAndPrediction(
+          CastTarget{&*gt_scene, &gt_camera, &gt_table, &gt_hits},
+          CastTarget{pred_present ? &*pred_scene : nullptr, &pred_camera, &pred_table, &pred_hits},
+          grid, threads, map != nullptr ? nullptr : gt_tri_in_region.data());
+      result.timing.cast += Seconds(clock);
+      gt_rect = stats.gt.rect;
+      pred_rect = stats.pred.rect;
+      result.rays_cast += stats.gt.rays + stats.pred.rays;
+    }
+    clock = std::chrono::steady_clock::now();
+
+    const ProjKind gt_kind = gt_ring.WindowKind(base, hmax);
+    const ProjKind pred_kind = pred_ring.WindowKind(base, hmax);
+
     const int flow_h = map != nullptr && map->flow_h <= hmax ? map->flow_h : 0;
 
     const int block_first = gt_rect.Empty() ? 0 : gt_rect.b0 / kBlockRows;
