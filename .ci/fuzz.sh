@@ -5,8 +5,8 @@
 # tests/fuzz/corpus/<target>/ (the committed seeds are never modified). Fails (exit 1) if any
 # target crashes, leaks, times out on one input or exceeds the RSS limit; the reproducer is kept in
 # $SSME_FUZZ_ARTIFACTS (default build/fuzz/artifacts) and named in the output.
-# Environment: SSME_FUZZ_JOBS (build parallelism, default nproc), SSME_FUZZ_NO_BUILD=1 to skip the
-# build (the binaries must exist).
+# Environment: SSME_FUZZ_JOBS (build parallelism, default nproc), SSME_FUZZ_PARALLEL (targets run at
+# once, default nproc), SSME_FUZZ_NO_BUILD=1 to skip the build (the binaries must exist).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -40,26 +40,36 @@ fi
 mkdir -p "$ARTIFACTS"
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
-failed=()
-summary=()
-for target in "${TARGETS[@]}"; do
-  bin="$BUILD/tests/fuzz/$target"
-  seeds="tests/fuzz/corpus/$target"
-  [ -x "$bin" ] || { echo "fuzz.sh: $bin was not built" >&2; exit 1; }
-  [ -d "$seeds" ] || { echo "fuzz.sh: no seed corpus $seeds" >&2; exit 1; }
+# One target per core at a time: each libFuzzer process is single-threaded.
+run_target() {
+  local target=$1 bin="$BUILD/tests/fuzz/$1" seeds="tests/fuzz/corpus/$1"
   mkdir -p "$WORK/$target"
-  log="$WORK/$target.log"
   echo "[fuzz] $target: ${SECONDS_PER_TARGET} s" >&2
   # New units go to the scratch corpus (first folder); the seeds folder is read only.
   set +e
   "$bin" -max_total_time="$SECONDS_PER_TARGET" -timeout=10 -rss_limit_mb=2048 -max_len=8192 \
     -print_final_stats=1 -artifact_prefix="$ARTIFACTS/$target-" "$WORK/$target" "$seeds" \
-    >"$log" 2>&1
-  rc=$?
-  set -e
+    >"$WORK/$target.log" 2>&1
+  echo $? >"$WORK/$target.rc"
+}
+for target in "${TARGETS[@]}"; do
+  [ -x "$BUILD/tests/fuzz/$target" ] || { echo "fuzz.sh: $BUILD/tests/fuzz/$target was not built" >&2; exit 1; }
+  [ -d "tests/fuzz/corpus/$target" ] || { echo "fuzz.sh: no seed corpus tests/fuzz/corpus/$target" >&2; exit 1; }
+done
+PARALLEL=${SSME_FUZZ_PARALLEL:-$(nproc)}
+for target in "${TARGETS[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "$PARALLEL" ]; do wait -n || true; done
+  run_target "$target" &
+done
+wait
+failed=()
+summary=()
+for target in "${TARGETS[@]}"; do
+  log="$WORK/$target.log"
+  rc=$(cat "$WORK/$target.rc" 2>/dev/null || echo 1)
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   summary+=("$target execs=${execs:-?} rc=$rc")
-  if [ $rc -ne 0 ]; then
+  if [ "$rc" -ne 0 ]; then
     failed+=("$target")
     echo "[fuzz] $target FAILED (exit $rc); log tail:" >&2
     tail -40 "$log" >&2

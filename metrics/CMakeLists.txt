@@ -11,3 +11,10 @@ ssme_add_module(ssme_metrics
 # value changes the ABI in the clones without AVX-512; it never crosses a call (always inlined).
 set_source_files_properties(ssme.cc PROPERTIES COMPILE_OPTIONS
                             "-fno-math-errno;-fno-trapping-math;-ffp-contract=off;-Wno-psabi")
+# The kernel's AVX-512/AVX2/baseline clones (ssme.cc) run the same source on the same memory; a
+# sanitizer build compiles the baseline one only (CMake preset "asan"): the clones tripled the
+# file's instrumented compile time (127 s instead of 45 s), the longest step of CI.
+option(SSME_KERNEL_CLONES "Compile the SSME kernel for AVX-512, AVX2 and baseline x86-64" ON)
+if(NOT SSME_KERNEL_CLONES)
+  target_compile_definitions(ssme_metrics PRIVATE SSME_NO_KERNEL_CLONES)
+endif()

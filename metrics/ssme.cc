@@ -264,7 +264,8 @@ class MeshRing {
   std::vector<std::vector<Eigen::Vector3f>> view_float_;
 };
 
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__) && \
+    !defined(SSME_NO_KERNEL_CLONES)
 // The per-pixel kernel is compiled for AVX-512 (8 doubles), AVX2 (4) and baseline SSE2 (2),
 // chosen at run time: the binary stays portable (no -march=native). No FMA (-ffp-contract=off,
 // metrics/CMakeLists.txt): the arithmetic, and so every result, is the same on all paths.

@@ -8,14 +8,14 @@
 namespace ssme::synthetic {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using std::numbers::pi;  // not a pi: generator.cc has one, and unity builds join the files
 
 double SmoothStep(double x) {
   const double t = std::clamp(x, 0.0, 1.0);
   return t * t * (3 - 2 * t);
 }
 
-double Deg(double degrees) { return degrees * kPi / 180.0; }
+double Deg(double degrees) { return degrees * pi / 180.0; }
 
 double Gauss(const Eigen::Vector3d& d, const Eigen::Vector3d& sigma) {
   return std::exp(-0.5 * d.cwiseQuotient(sigma).squaredNorm());
@@ -31,7 +31,7 @@ constexpr double kEyeHalfWidth = 14;  // corners 33 / 133 are 13 mm from the lid
 
 void AddEvent(std::vector<double>* curve, int t0, int duration, double amplitude) {
   for (int t = std::max(0, t0); t < std::min<int>(curve->size(), t0 + duration); ++t) {
-    const double s = std::sin(kPi * (t - t0) / duration);
+    const double s = std::sin(pi * (t - t0) / duration);
     (*curve)[t] += amplitude * s * s;
   }
 }
@@ -47,9 +47,9 @@ double Rng::Normal() {
   }
   const double u1 = Uniform(), u2 = Uniform();
   const double r = std::sqrt(-2.0 * std::log(1.0 - u1));
-  spare_ = r * std::sin(2 * kPi * u2);
+  spare_ = r * std::sin(2 * pi * u2);
   has_spare_ = true;
-  return r * std::cos(2 * kPi * u2);
+  return r * std::cos(2 * pi * u2);
 }
 
 uint64_t DeriveSeed(uint64_t seed, std::string_view label) {
@@ -113,7 +113,7 @@ Eigen::Vector3d ExpressionDisplacement(const Eigen::Vector3d& p, const Expressio
     if (w[kBlink] != 0) {
       const double dx = (p.x() - kUpperLid[s].x()) / kEyeHalfWidth;
       if (std::abs(dx) < 1) {
-        const double window = std::pow(std::cos(0.5 * kPi * dx), 2);
+        const double window = std::pow(std::cos(0.5 * pi * dx), 2);
         const double dy = p.y() - kUpperLid[s].y(), dz = p.z() - kUpperLid[s].z();
         const double g = std::exp(-0.5 * (dy * dy / 9.0 + dz * dz / 64.0));
         d.y() -= w[kBlink] * 0.97 * kLidGap * window * g;
@@ -141,8 +141,8 @@ std::vector<double> SmoothNoise(Rng& rng, int num_frames, double sigma, double p
   std::vector<double> out(num_frames, 0.0);
   const double amplitude = sigma * std::sqrt(2.0 / 4.0);
   for (int k = 0; k < 4; ++k) {
-    const double T = rng.Uniform(period, 4 * period), phase = rng.Uniform(0, 2 * kPi);
-    for (int t = 0; t < num_frames; ++t) out[t] += amplitude * std::sin(2 * kPi * t / T + phase);
+    const double T = rng.Uniform(period, 4 * period), phase = rng.Uniform(0, 2 * pi);
+    for (int t = 0; t < num_frames; ++t) out[t] += amplitude * std::sin(2 * pi * t / T + phase);
   }
   return out;
 }
@@ -172,10 +172,10 @@ SequenceScript MakeScript(const ScriptParams& params, Rng& rng) {
 
   auto oscillation = [&](double amplitude) {
     const double T1 = rng.Uniform(60, 150), T2 = rng.Uniform(60, 150);
-    const double p1 = rng.Uniform(0, 2 * kPi), p2 = rng.Uniform(0, 2 * kPi);
+    const double p1 = rng.Uniform(0, 2 * pi), p2 = rng.Uniform(0, 2 * pi);
     std::vector<double> v(n);
     for (int t = 0; t < n; ++t) {
-      v[t] = amplitude * (std::sin(2 * kPi * t / T1 + p1) + 0.3 * std::sin(2 * kPi * t / T2 + p2));
+      v[t] = amplitude * (std::sin(2 * pi * t / T1 + p1) + 0.3 * std::sin(2 * pi * t / T2 + p2));
     }
     return v;
   };
