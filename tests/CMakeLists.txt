@@ -43,3 +43,17 @@ foreach(module core io regions adapters metrics benchmark reports synthetic e2e 
     endif()
   endforeach()
 endforeach()
+
+# ctest -j starts the costliest tests first, by the timings of earlier runs; a clean clone (CI) has
+# none, and started the longest sanitizer tests last. Their seconds under ASan + UBSan
+# (docs/reliability.md) stand in until ctest has its own.
+foreach(entry synthetic_behaviour_test:120 reliability_bad_inputs:100 synthetic_generator_test:60
+              e2e_cli_test:48 reliability_determinism:28 reliability_limits_test:20
+              e2e_html_browser_test:8)
+  string(REPLACE ":" ";" entry ${entry})
+  list(GET entry 0 test)
+  list(GET entry 1 seconds)
+  if(TEST ${test})
+    set_tests_properties(${test} PROPERTIES COST ${seconds})
+  endif()
+endforeach()
