@@ -11,7 +11,7 @@ target_compile_definitions(ssme_test_main INTERFACE SSME_SOURCE_DIR="${PROJECT_S
 function(ssme_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ssme_test_main ssme_options ${ARG_DEPS})
+  target_link_libraries(${name} PRIVATE ssme_test_main ssme_test_options ${ARG_DEPS})
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   if(ARG_LABELS)
