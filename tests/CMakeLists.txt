@@ -45,8 +45,8 @@ foreach(module core io regions adapters metrics benchmark reports synthetic e2e 
 endforeach()
 
 # ctest -j starts the costliest tests first, by the timings of earlier runs; a clean clone (CI) has
-# none, and started the longest sanitizer tests last. Their seconds under ASan + UBSan
-# (docs/reliability.md) stand in until ctest has its own.
+# none, and started the longest sanitizer tests last. Their seconds (under ASan + UBSan where CI
+# runs them there, else release; docs/reliability.md) stand in until ctest has its own.
 foreach(entry synthetic_behaviour_test:120 reliability_bad_inputs:100 synthetic_generator_test:60
               e2e_cli_test:48 reliability_determinism:28 reliability_limits_test:20
               e2e_html_browser_test:8)
