@@ -21,9 +21,10 @@ ARTIFACTS=${SSME_FUZZ_ARTIFACTS:-$BUILD/artifacts}
 JOBS=${SSME_FUZZ_JOBS:-$(nproc)}
 
 if [ "${SSME_FUZZ_NO_BUILD:-0}" != 1 ]; then
-  # clang and its libFuzzer/sanitizer runtimes (Debian 12: clang-14, libclang-rt-14-dev).
+  # clang, its libFuzzer/sanitizer runtimes (Debian 12: clang-14, libclang-rt-14-dev) and its OpenMP
+  # runtime (libomp-dev: find_package(OpenMP REQUIRED) with clang).
   missing=()
-  for p in clang libclang-rt-14-dev; do
+  for p in clang libclang-rt-14-dev libomp-dev; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
   done
   if [ ${#missing[@]} -gt 0 ]; then
