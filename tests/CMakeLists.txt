@@ -47,13 +47,10 @@ endforeach()
 # ctest -j starts the costliest tests first, by the timings of earlier runs; a clean clone (CI) has
 # none, and started the longest sanitizer tests last. Their seconds (under ASan + UBSan where CI
 # runs them there, else release; docs/reliability.md) stand in until ctest has its own.
-foreach(entry synthetic_behaviour_test:120 reliability_bad_inputs:100 synthetic_generator_test:60
-              e2e_cli_test:48 reliability_determinism:28 reliability_limits_test:20
-              e2e_html_browser_test:8)
-  string(REPLACE ":" ";" entry ${entry})
-  list(GET entry 0 test)
-  list(GET entry 1 seconds)
-  if(TEST ${test})
-    set_tests_properties(${test} PROPERTIES COST ${seconds})
-  endif()
-endforeach()
+set_tests_properties(synthetic_behaviour_test PROPERTIES COST 120)
+set_tests_properties(reliability_bad_inputs PROPERTIES COST 100)
+set_tests_properties(synthetic_generator_test PROPERTIES COST 60)
+set_tests_properties(e2e_cli_test PROPERTIES COST 48)
+set_tests_properties(reliability_determinism PROPERTIES COST 28)
+set_tests_properties(reliability_limits_test PROPERTIES COST 20)
+set_tests_properties(e2e_html_browser_test PROPERTIES COST 8)
