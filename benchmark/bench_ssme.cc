@@ -4,16 +4,22 @@
 // motion, 150 frames, N_H = 30. Frames are generated on demand (a FrameSource), so the peak RSS
 // shows the engine's own memory; --frames 600 shows that it does not grow with the sequence.
 
+#include <embree3/rtcore.h>
 #include <fmt/format.h>
+#include <omp.h>
+#include <pmmintrin.h>
 #include <sys/resource.h>
+#include <xmmintrin.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "core/sequence.h"
 #include "core/thread_policy.h"
+#include "metrics/raycast.h"
 #include "metrics/ssme.h"
 
 namespace ssme {
@@ -129,6 +135,112 @@ double PeakRssMiB() {
   return usage.ru_maxrss / 1024.0;  // Linux: kilobytes
 }
 
+// What limits the ray-cast stage (--embree-only): the engine's rays of every frame, made and
+// queued outside the clock, cast with the engine's calls and nothing else (rtcIntersect1M on 8x8
+// tiles, coherent flag, OpenMP over rows of tiles, FTZ/DAZ). The rays are the engine's: the GT's
+// in its rect, the prediction's at the samples where the GT hit, in the prediction's rect (every
+// GT triangle is in a region here). The difference to the engine's stage is the engine's own
+// work: making the rays and storing the hits. Holds one frame of rays (~260 MB).
+struct EmbreeAlone {
+  uint64_t rays = 0;
+  double seconds = 0;
+};
+std::optional<EmbreeAlone> CastWithEmbreeAlone(const HeadModel& gt_model,
+                                               const HeadModel& pred_model, int frames, int stride,
+                                               int num_threads) {
+  const SampleGrid grid(kWidth, kHeight, stride);
+  const PinholeCamera camera = MultifaceLikeCamera();
+  constexpr int kTile = 8;
+  struct Tile {
+    size_t first;  // into rays
+    int gt, pred;  // ray counts
+  };
+  std::vector<RTCRayHit> rays;
+  std::vector<Tile> tiles;
+  std::vector<int> row_begin;  // first tile of each row of tiles
+  std::vector<RayHit> gt_hits(grid.Size()), pred_hits(grid.Size());
+  EmbreeAlone out;
+  for (int t = 0; t < frames; ++t) {
+    const Camera cam(camera);
+    auto view = [&](const HeadModel& m) {  // as the engine's MeshRing makes them
+      std::vector<Eigen::Vector3f> v = m.Frame(t);
+      for (auto& x : v) x = ToView(cam, x.cast<double>()).cast<float>();
+      return v;
+    };
+    const ViewScene gs(view(gt_model), gt_model.triangles);
+    const ViewScene ps(view(pred_model), pred_model.triangles);
+    const PairCastStats stats = CastGtAndPrediction({&gs, &cam, nullptr, &gt_hits},
+                                                    {&ps, &cam, nullptr, &pred_hits}, grid, 1);
+    const SampleRect& gr = stats.gt.rect;
+    const SampleRect& pr = stats.pred.rect;
+    rays.clear();
+    tiles.clear();
+    row_begin.clear();
+    auto ray = [&](int a, int b) {
+      RTCRayHit r{};
+      r.ray.dir_x = static_cast<float>((grid.U(a) - camera.cx) / camera.fx);
+      r.ray.dir_y = static_cast<float>((grid.V(b) - camera.cy) / camera.fy);
+      r.ray.dir_z = 1.0f;
+      r.ray.tfar = std::numeric_limits<float>::infinity();
+      r.ray.mask = 0xFFFFFFFFu;
+      r.hit.geomID = r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rays.push_back(r);
+    };
+    for (int tb = gr.b0; tb < gr.b1; tb += kTile) {
+      row_begin.push_back(static_cast<int>(tiles.size()));
+      const int eb = std::min(tb + kTile, gr.b1);
+      for (int ta = gr.a0; ta < gr.a1; ta += kTile) {
+        const int ea = std::min(ta + kTile, gr.a1);
+        Tile tile{rays.size(), 0, 0};
+        for (int b = tb; b < eb; ++b) {
+          for (int a = ta; a < ea; ++a) ray(a, b);
+        }
+        tile.gt = static_cast<int>(rays.size() - tile.first);
+        for (int b = tb; b < eb; ++b) {
+          for (int a = ta; a < ea; ++a) {
+            if (pr.Contains(a, b) && gt_hits[grid.Index(a, b)].prim != kNoHit) ray(a, b);
+          }
+        }
+        tile.pred = static_cast<int>(rays.size() - tile.first) - tile.gt;
+        tiles.push_back(tile);
+      }
+    }
+    row_begin.push_back(static_cast<int>(tiles.size()));
+    if (rays.size() != stats.gt.rays + stats.pred.rays) {
+      fmt::print(stderr, "--embree-only: frame {} has {} rays, the engine cast {}\n", t,
+                 rays.size(), stats.gt.rays + stats.pred.rays);
+      return std::nullopt;
+    }
+    RTCScene gscene = static_cast<RTCScene>(gs.handle());
+    RTCScene pscene = static_cast<RTCScene>(ps.handle());
+    const auto start = std::chrono::steady_clock::now();
+    const int rows = static_cast<int>(row_begin.size()) - 1;
+#pragma omp parallel num_threads(num_threads)
+    {
+      const unsigned int csr = _mm_getcsr();
+      _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+      _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+      RTCIntersectContext context;
+      rtcInitIntersectContext(&context);
+      context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+#pragma omp for schedule(dynamic, 1)
+      for (int row = 0; row < rows; ++row) {
+        for (int i = row_begin[row]; i < row_begin[row + 1]; ++i) {
+          RTCRayHit* r = &rays[tiles[i].first];
+          rtcIntersect1M(gscene, &context, r, tiles[i].gt, sizeof(RTCRayHit));
+          if (tiles[i].pred > 0) {
+            rtcIntersect1M(pscene, &context, r + tiles[i].gt, tiles[i].pred, sizeof(RTCRayHit));
+          }
+        }
+      }
+      _mm_setcsr(csr);
+    }
+    out.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    out.rays += rays.size();
+  }
+  return out;
+}
+
 }  // namespace
 }  // namespace ssme
 
@@ -142,6 +254,10 @@ int main(int argc, char** argv) {
   app.add_option("--windows", windows, "N_H");
   app.add_option("--stride", stride, "pixel stride");
   app.add_option("--threads", threads, "thread counts to run, in order");
+  bool embree_only = false;
+  app.add_flag("--embree-only", embree_only,
+               "then time Embree alone on the engine's rays, per thread count (what limits the "
+               "ray-cast stage)");
   CLI11_PARSE(app, argc, argv);
 
   HeadModel gt_model(73, 100, 0.03, 0.20, 0.0);     // 7300 vertices, 14256 triangles
@@ -171,6 +287,7 @@ int main(int argc, char** argv) {
       kWidth, kHeight, stride, gt_model.params.size(), gt_model.triangles.size(),
       pred_model.params.size(), pred_model.triangles.size(), frames, windows);
   SsmeSequenceResult first;
+  std::vector<double> cast_seconds;  // the engine's ray-cast stage, per run
   for (size_t run = 0; run < threads.size(); ++run) {
     SsmeOptions options;
     options.num_windows = windows;
@@ -208,6 +325,7 @@ int main(int argc, char** argv) {
                  r.ssme_h.front() ? fmt::format("{:.6f}", *r.ssme_h.front()) : "null",
                  r.ssme_h.back() ? fmt::format("{:.6f}", *r.ssme_h.back()) : "null");
     }
+    cast_seconds.push_back(result.timing.cast);
     if (run == 0) {
       first = result;
     } else {
@@ -219,6 +337,17 @@ int main(int argc, char** argv) {
       fmt::print("  bit-identical to the first run: {}\n", same ? "yes" : "NO");
       if (!same) return 1;
     }
+  }
+  // After the engine's runs, whose peak RSS it would otherwise hide.
+  for (size_t run = 0; embree_only && run < threads.size(); ++run) {
+    const std::optional<EmbreeAlone> alone =
+        CastWithEmbreeAlone(gt_model, pred_model, frames, stride, threads[run]);
+    if (!alone) return 1;
+    fmt::print(
+        "threads {}: Embree alone on the same {:.1f} M rays: {:.3f} s, {:.1f} M rays/s (the "
+        "engine's ray-cast stage ran at {:.0f}% of that rate)\n",
+        threads[run], alone->rays * 1e-6, alone->seconds, alone->rays * 1e-6 / alone->seconds,
+        100 * alone->seconds / cast_seconds[run]);
   }
   return 0;
 }

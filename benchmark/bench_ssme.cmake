@@ -8,6 +8,7 @@ if(NOT ssme_benchmark_type STREQUAL "INTERFACE_LIBRARY")
 endif()
 if(SSME_BUILD_BENCH_PROGRAMS)
   add_executable(bench_ssme ${CMAKE_CURRENT_SOURCE_DIR}/bench_ssme.cc)
-  target_link_libraries(bench_ssme PRIVATE ssme_metrics CLI11::CLI11 fmt::fmt ssme_options)
+  target_link_libraries(bench_ssme PRIVATE ssme_metrics embree OpenMP::OpenMP_CXX CLI11::CLI11 fmt::fmt
+                                           ssme_options)
   set_target_properties(bench_ssme PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/benchmark)
 endif()
