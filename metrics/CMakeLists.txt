@@ -5,16 +5,17 @@ ssme_add_module(ssme_metrics
                opencv::core opencv::imgproc opencv::imgcodecs opencv::video)
 # The SSME hot loop (sqrt of sums of squares, selects of masked lanes) only vectorizes without
 # errno handling and trap-preserving control flow. Neither option changes any computed value
-# (no reassociation, no reciprocal approximations). -ffp-contract=off: the AVX-512 clone of the
-# kernel would otherwise fuse multiply-adds, and its results would differ from the other clones'.
+# (no reassociation, no reciprocal approximations). -ffp-contract=off: the kernel's multiply-adds
+# are explicit fma calls, the same in every clone; the compiler must not fuse others where the
+# clone's target has FMA, or the clones' results would differ.
 # -Wno-psabi: the kernel's 8-double vector type (ssme.cc, Lanes) would warn that passing it by
 # value changes the ABI in the clones without AVX-512; it never crosses a call (always inlined).
 set_source_files_properties(ssme.cc PROPERTIES COMPILE_OPTIONS
                             "-fno-math-errno;-fno-trapping-math;-ffp-contract=off;-Wno-psabi")
-# The kernel's AVX-512/AVX2/baseline clones (ssme.cc) run the same source on the same memory; a
+# The kernel's x86-64-v4/v3/baseline clones (ssme.cc) run the same source on the same memory; a
 # sanitizer build compiles the baseline one only (CMake preset "asan"): the clones tripled the
 # file's instrumented compile time (127 s instead of 45 s), the longest step of CI.
-option(SSME_KERNEL_CLONES "Compile the SSME kernel for AVX-512, AVX2 and baseline x86-64" ON)
+option(SSME_KERNEL_CLONES "Compile the SSME kernel for x86-64-v4, x86-64-v3 and baseline x86-64" ON)
 if(NOT SSME_KERNEL_CLONES)
   target_compile_definitions(ssme_metrics PRIVATE SSME_NO_KERNEL_CLONES)
 endif()

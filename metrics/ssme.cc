@@ -164,13 +164,15 @@ class MeshRing {
     }
   }
 
-  // Whether every vertex of the slots [base, base + n) (present or not: their positions are read
-  // either way) has view depth z >= zmin > 1e-3 zmax > 0, or the slot is orthographic. Then every
-  // point carried with Embree's weights (u, v >= 0, u + v <= 1 up to float rounding) has z > 0,
-  // by a margin far above the rounding of the edge form, and Project's ok is 1.
+  // Whether every vertex of the present slots among [base, base + n) has view depth
+  // z >= zmin > 1e-3 zmax > 0, or the slot is orthographic. Then every point carried with
+  // Embree's weights (u, v >= 0, u + v <= 1 up to float rounding) has z > 0, by a margin far
+  // above the rounding of the edge form, and Project's ok is 1. Slots without a frame (past the
+  // end of a short sequence, missing predicted frames) are read too, but their lanes have weight
+  // present = 0 on both kernel paths, whatever ok is.
   bool InFront(int base, int n) const {
     for (int s = base; s < base + n; ++s) {
-      if (kind_[s] == ProjKind::kOrtho) continue;
+      if (present_[s] == 0 || kind_[s] == ProjKind::kOrtho) continue;
       if (!(zmin_[s] > 0 && zmin_[s] > 1e-3 * zmax_[s])) return false;
     }
     return true;
@@ -266,10 +268,14 @@ class MeshRing {
 
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__) && \
     !defined(SSME_NO_KERNEL_CLONES)
-// The per-pixel kernel is compiled for AVX-512 (8 doubles), AVX2 (4) and baseline SSE2 (2),
-// chosen at run time: the binary stays portable (no -march=native). No FMA (-ffp-contract=off,
-// metrics/CMakeLists.txt): the arithmetic, and so every result, is the same on all paths.
-#define SSME_KERNEL_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+// The per-pixel kernel is compiled for x86-64-v4 (AVX-512, 8 doubles), x86-64-v3 (AVX2 + FMA, 4)
+// and baseline x86-64 (SSE2, 2), chosen at run time: the binary stays portable (no
+// -march=native). The multiply-adds are explicit (Fma below) and the compiler fuses no others
+// (-ffp-contract=off, metrics/CMakeLists.txt): the v3 and v4 clones run them as FMA instructions,
+// the baseline one calls libm's fma, which rounds the same way (IEEE 754 fusedMultiplyAdd). Every
+// result is the same on all paths; a CPU without FMA (before ~2013) runs the stage slower.
+#define SSME_KERNEL_CLONES \
+  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define SSME_KERNEL_CLONES
 #endif
@@ -292,7 +298,7 @@ SSME_ALWAYS_INLINE void CompareFlows(int npad, const double* __restrict gu,
     const double ex = (pu[h] - gu[h]) - du0;
     const double ey = (pv[h] - gv[h]) - dv0;
     const double v = ok0 * gok[h] * pok[h] * present[h];
-    const double e = std::sqrt(ex * ex + ey * ey);  // vectorizes: see CMakeLists.txt
+    const double e = std::sqrt(std::fma(ex, ex, ey * ey));  // vectorizes: see CMakeLists.txt
     err[h] = v != 0 ? e : 0.0;
     valid[h] = v;
   }
@@ -325,6 +331,14 @@ SSME_ALWAYS_INLINE Lanes Select(Lanes mask_source, Lanes a, Lanes b) {  // a whe
 SSME_ALWAYS_INLINE Lanes Sqrt(Lanes x) {
   Lanes r;
   for (int l = 0; l < kLanes; ++l) r[l] = std::sqrt(x[l]);  // one vector sqrt (SLP)
+  return r;
+}
+
+// a * b + c, rounded once, lane by lane: one vfmadd in the v3/v4 clones. Fusing the carry's
+// barycentric sums and |f - f'|^2 ran the stage ~7% faster on bench_ssme (AVX-512).
+SSME_ALWAYS_INLINE Lanes Fma(Lanes a, Lanes b, Lanes c) {
+  Lanes r;
+  for (int l = 0; l < kLanes; ++l) r[l] = __builtin_fma(a[l], b[l], c[l]);
   return r;
 }
 
@@ -374,13 +388,13 @@ struct ChunkData {
   SSME_ALWAYS_INLINE void Project(double b1, double b2, Lanes* u, Lanes* v, Lanes* ok) const {
     const Lanes w1 = Splat(b1), w2 = Splat(b2);
     if constexpr (K == ProjKind::kOrtho) {
-      *u = x[0][0] + w1 * x[1][0] + w2 * x[2][0];
-      *v = x[0][1] + w1 * x[1][1] + w2 * x[2][1];
+      *u = Fma(w2, x[2][0], Fma(w1, x[1][0], x[0][0]));
+      *v = Fma(w2, x[2][1], Fma(w1, x[1][1], x[0][1]));
       *ok = Splat(1.0);
     } else {
-      const Lanes xc = x[0][0] + w1 * x[1][0] + w2 * x[2][0];
-      const Lanes yc = x[0][1] + w1 * x[1][1] + w2 * x[2][1];
-      const Lanes z = x[0][2] + w1 * x[1][2] + w2 * x[2][2];
+      const Lanes xc = Fma(w2, x[2][0], Fma(w1, x[1][0], x[0][0]));
+      const Lanes yc = Fma(w2, x[2][1], Fma(w1, x[1][1], x[0][1]));
+      const Lanes z = Fma(w2, x[2][2], Fma(w1, x[1][2], x[0][2]));
       const Lanes inv = 1.0 / z;
       *ok = z > 0 ? Splat(1.0) : Splat(0.0);
       if constexpr (K == ProjKind::kPinhole) {
@@ -499,8 +513,8 @@ struct FrameWork {
   int flow_h;
 };
 
-// kInFront (FrameWork::in_front): ok = 1 in every lane of both meshes, so v = ok0 present, which
-// is ok0 gok pok present with gok = pok = 1: the same bits without the per-lane depth tests.
+// kInFront (FrameWork::in_front): ok = 1 in every lane of both meshes, so a pixel's weight
+// ok0 gok pok present is `present`: the same bits without the per-lane depth tests.
 template <ProjKind G, ProjKind P, int kStride, bool kInFront>
 SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PixelRun& run, double* mask_sum,
                                         double* mask_count, int nh_pad) {
@@ -526,15 +540,22 @@ SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PixelRun& run,
       pd.Project(run.pb[0][i], run.pb[1][i], &pu, &pv, &pok);
       if (chunk == 0) {  // window h = 0 is x_0
         du0[i] = pu[0] - gu[0], dv0[i] = pv[0] - gv[0];
-        ok0[i] = kInFront ? 1.0 : gok[0] * pok[0];
+        if constexpr (!kInFront) ok0[i] = gok[0] * pok[0];
       }
       const Lanes ex = (pu - gu) - du0[i];
       const Lanes ey = (pv - gv) - dv0[i];
-      const Lanes v = kInFront ? ok0[i] * present : ok0[i] * gok * pok * present;
-      const Lanes e = Sqrt(ex * ex + ey * ey);
-      sum += Select(v, e, Splat(0.0));
-      count += v;
+      const Lanes e = Sqrt(Fma(ex, ex, ey * ey));
+      if constexpr (kInFront) {
+        sum += Select(present, e, Splat(0.0));
+      } else {
+        const Lanes v = ok0[i] * gok * pok * present;
+        sum += Select(v, e, Splat(0.0));
+        count += v;
+      }
     }
+    // In front, every pixel's weight is `present` (0 or 1): the run adds n of them at once. The
+    // counts are small integers, exact in doubles in any order.
+    if constexpr (kInFront) count += static_cast<double>(run.n) * present;
     StoreLanes(msum, sum);
     StoreLanes(mcount, count);
   }
