@@ -135,12 +135,13 @@ double PeakRssMiB() {
   return usage.ru_maxrss / 1024.0;  // Linux: kilobytes
 }
 
-// What limits the ray-cast stage (--embree-only): the engine's rays of every frame, made and
-// queued outside the clock, cast with the engine's calls and nothing else (rtcIntersect1M on 8x8
-// tiles, coherent flag, OpenMP over rows of tiles, FTZ/DAZ). The rays are the engine's: the GT's
-// in its rect, the prediction's at the samples where the GT hit, in the prediction's rect (every
-// GT triangle is in a region here). The difference to the engine's stage is the engine's own
-// work: making the rays and storing the hits. Holds one frame of rays (~260 MB).
+// What limits the ray-cast stage (--embree-only): the engine's rays of every frame cast with the
+// engine's calls (rtcIntersect1M on 8x8 tiles, coherent flag, OpenMP over rows of tiles, FTZ/DAZ)
+// and the least other work any caller needs: a tile's rays are written into one small stream per
+// thread (direction, tfar, geomID; the other fields once) and the hits are not read. Which
+// samples get a predicted ray (those where the GT hit, in the prediction's rect: every GT
+// triangle is in a region here) is found before the clock starts. The rest of the engine's stage
+// is its own work: choosing the rays and storing the hits.
 struct EmbreeAlone {
   uint64_t rays = 0;
   double seconds = 0;
@@ -150,18 +151,24 @@ std::optional<EmbreeAlone> CastWithEmbreeAlone(const HeadModel& gt_model,
                                                int num_threads) {
   const SampleGrid grid(kWidth, kHeight, stride);
   const PinholeCamera camera = MultifaceLikeCamera();
+  const Camera cam(camera);
   constexpr int kTile = 8;
   struct Tile {
-    size_t first;  // into rays
-    int gt, pred;  // ray counts
+    int a0, b0, a1, b1;  // the GT rays: samples [a0, a1) x [b0, b1)
+    size_t first;        // into pred_samples
+    int pred;            // number of predicted rays
   };
-  std::vector<RTCRayHit> rays;
   std::vector<Tile> tiles;
+  std::vector<std::pair<int, int>> pred_samples;
   std::vector<int> row_begin;  // first tile of each row of tiles
   std::vector<RayHit> gt_hits(grid.Size()), pred_hits(grid.Size());
+  std::vector<float> dx(grid.cols), dy(grid.rows);
+  for (int a = 0; a < grid.cols; ++a)
+    dx[a] = static_cast<float>((grid.U(a) - camera.cx) / camera.fx);
+  for (int b = 0; b < grid.rows; ++b)
+    dy[b] = static_cast<float>((grid.V(b) - camera.cy) / camera.fy);
   EmbreeAlone out;
   for (int t = 0; t < frames; ++t) {
-    const Camera cam(camera);
     auto view = [&](const HeadModel& m) {  // as the engine's MeshRing makes them
       std::vector<Eigen::Vector3f> v = m.Frame(t);
       for (auto& x : v) x = ToView(cam, x.cast<double>()).cast<float>();
@@ -173,42 +180,32 @@ std::optional<EmbreeAlone> CastWithEmbreeAlone(const HeadModel& gt_model,
                                                     {&ps, &cam, nullptr, &pred_hits}, grid, 1);
     const SampleRect& gr = stats.gt.rect;
     const SampleRect& pr = stats.pred.rect;
-    rays.clear();
     tiles.clear();
+    pred_samples.clear();
     row_begin.clear();
-    auto ray = [&](int a, int b) {
-      RTCRayHit r{};
-      r.ray.dir_x = static_cast<float>((grid.U(a) - camera.cx) / camera.fx);
-      r.ray.dir_y = static_cast<float>((grid.V(b) - camera.cy) / camera.fy);
-      r.ray.dir_z = 1.0f;
-      r.ray.tfar = std::numeric_limits<float>::infinity();
-      r.ray.mask = 0xFFFFFFFFu;
-      r.hit.geomID = r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      rays.push_back(r);
-    };
+    uint64_t rays = 0;
     for (int tb = gr.b0; tb < gr.b1; tb += kTile) {
       row_begin.push_back(static_cast<int>(tiles.size()));
       const int eb = std::min(tb + kTile, gr.b1);
       for (int ta = gr.a0; ta < gr.a1; ta += kTile) {
         const int ea = std::min(ta + kTile, gr.a1);
-        Tile tile{rays.size(), 0, 0};
-        for (int b = tb; b < eb; ++b) {
-          for (int a = ta; a < ea; ++a) ray(a, b);
-        }
-        tile.gt = static_cast<int>(rays.size() - tile.first);
+        Tile tile{ta, tb, ea, eb, pred_samples.size(), 0};
         for (int b = tb; b < eb; ++b) {
           for (int a = ta; a < ea; ++a) {
-            if (pr.Contains(a, b) && gt_hits[grid.Index(a, b)].prim != kNoHit) ray(a, b);
+            if (pr.Contains(a, b) && gt_hits[grid.Index(a, b)].prim != kNoHit) {
+              pred_samples.emplace_back(a, b);
+            }
           }
         }
-        tile.pred = static_cast<int>(rays.size() - tile.first) - tile.gt;
+        tile.pred = static_cast<int>(pred_samples.size() - tile.first);
+        rays += (ea - ta) * (eb - tb) + tile.pred;
         tiles.push_back(tile);
       }
     }
     row_begin.push_back(static_cast<int>(tiles.size()));
-    if (rays.size() != stats.gt.rays + stats.pred.rays) {
-      fmt::print(stderr, "--embree-only: frame {} has {} rays, the engine cast {}\n", t,
-                 rays.size(), stats.gt.rays + stats.pred.rays);
+    if (rays != stats.gt.rays + stats.pred.rays) {
+      fmt::print(stderr, "--embree-only: frame {} has {} rays, the engine cast {}\n", t, rays,
+                 stats.gt.rays + stats.pred.rays);
       return std::nullopt;
     }
     RTCScene gscene = static_cast<RTCScene>(gs.handle());
@@ -223,20 +220,40 @@ std::optional<EmbreeAlone> CastWithEmbreeAlone(const HeadModel& gt_model,
       RTCIntersectContext context;
       rtcInitIntersectContext(&context);
       context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      alignas(64) RTCRayHit stream[kTile * kTile];
+      for (RTCRayHit& r : stream) {
+        r = RTCRayHit{};
+        r.ray.dir_z = 1.0f;
+        r.ray.mask = 0xFFFFFFFFu;
+        r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      }
+      auto set = [&](RTCRayHit& r, int a, int b) {
+        r.ray.dir_x = dx[a];
+        r.ray.dir_y = dy[b];
+        r.ray.tfar = std::numeric_limits<float>::infinity();
+        r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      };
 #pragma omp for schedule(dynamic, 1)
       for (int row = 0; row < rows; ++row) {
         for (int i = row_begin[row]; i < row_begin[row + 1]; ++i) {
-          RTCRayHit* r = &rays[tiles[i].first];
-          rtcIntersect1M(gscene, &context, r, tiles[i].gt, sizeof(RTCRayHit));
-          if (tiles[i].pred > 0) {
-            rtcIntersect1M(pscene, &context, r + tiles[i].gt, tiles[i].pred, sizeof(RTCRayHit));
+          const Tile& tile = tiles[i];
+          unsigned n = 0;
+          for (int b = tile.b0; b < tile.b1; ++b) {
+            for (int a = tile.a0; a < tile.a1; ++a) set(stream[n++], a, b);
           }
+          rtcIntersect1M(gscene, &context, stream, n, sizeof(RTCRayHit));
+          if (tile.pred == 0) continue;
+          for (int k = 0; k < tile.pred; ++k) {
+            const auto [a, b] = pred_samples[tile.first + k];
+            set(stream[k], a, b);
+          }
+          rtcIntersect1M(pscene, &context, stream, tile.pred, sizeof(RTCRayHit));
         }
       }
       _mm_setcsr(csr);
     }
     out.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    out.rays += rays.size();
+    out.rays += rays;
   }
   return out;
 }
