@@ -273,8 +273,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "thread counts to run, in order");
   bool embree_only = false;
   app.add_flag("--embree-only", embree_only,
-               "then time Embree alone on the engine's rays, per thread count (what limits the "
-               "ray-cast stage)");
+               "after each run, time Embree alone on the run's rays (what limits the ray-cast "
+               "stage)");
   CLI11_PARSE(app, argc, argv);
 
   HeadModel gt_model(73, 100, 0.03, 0.20, 0.0);     // 7300 vertices, 14256 triangles
@@ -304,7 +304,6 @@ int main(int argc, char** argv) {
       kWidth, kHeight, stride, gt_model.params.size(), gt_model.triangles.size(),
       pred_model.params.size(), pred_model.triangles.size(), frames, windows);
   SsmeSequenceResult first;
-  std::vector<double> cast_seconds;  // the engine's ray-cast stage, per run
   for (size_t run = 0; run < threads.size(); ++run) {
     SsmeOptions options;
     options.num_windows = windows;
@@ -342,7 +341,18 @@ int main(int argc, char** argv) {
                  r.ssme_h.front() ? fmt::format("{:.6f}", *r.ssme_h.front()) : "null",
                  r.ssme_h.back() ? fmt::format("{:.6f}", *r.ssme_h.back()) : "null");
     }
-    cast_seconds.push_back(result.timing.cast);
+    if (embree_only) {
+      // Right after the run (the VM's speed drifts over minutes); it needs less memory than the
+      // engine, so the peak RSS of later runs stays the engine's.
+      const std::optional<EmbreeAlone> alone =
+          CastWithEmbreeAlone(gt_model, pred_model, frames, stride, threads[run]);
+      if (!alone) return 1;
+      fmt::print(
+          "  Embree alone on the same {:.1f} M rays: {:.3f} s, {:.1f} M rays/s (the ray-cast "
+          "stage ran at {:.0f}% of that rate)\n",
+          alone->rays * 1e-6, alone->seconds, alone->rays * 1e-6 / alone->seconds,
+          100 * alone->seconds / result.timing.cast);
+    }
     if (run == 0) {
       first = result;
     } else {
@@ -354,17 +364,6 @@ int main(int argc, char** argv) {
       fmt::print("  bit-identical to the first run: {}\n", same ? "yes" : "NO");
       if (!same) return 1;
     }
-  }
-  // After the engine's runs, whose peak RSS it would otherwise hide.
-  for (size_t run = 0; embree_only && run < threads.size(); ++run) {
-    const std::optional<EmbreeAlone> alone =
-        CastWithEmbreeAlone(gt_model, pred_model, frames, stride, threads[run]);
-    if (!alone) return 1;
-    fmt::print(
-        "threads {}: Embree alone on the same {:.1f} M rays: {:.3f} s, {:.1f} M rays/s (the "
-        "engine's ray-cast stage ran at {:.0f}% of that rate)\n",
-        threads[run], alone->rays * 1e-6, alone->seconds, alone->rays * 1e-6 / alone->seconds,
-        100 * alone->seconds / cast_seconds[run]);
   }
   return 0;
 }
