@@ -178,7 +178,9 @@ const std::vector<Eigen::Vector2f>& RayTable::Get(const PinholeCamera& camera,
   return table_;
 }
 
-namespace {
+// Named, not anonymous: PairCast::Streams (external linkage) holds TileStreams, and GCC warns
+// about such fields (-Wsubobject-linkage) when this file is part of a unity build.
+namespace raycast_internal {
 
 // The rays of one mesh for one cast (the contract of CastRays in raycast.h), fixed before the
 // parallel loop.
@@ -306,15 +308,15 @@ class TileStream {
 
   // Queues the rays of the samples [ta, ea) x [tb, eb) of the tile with corner (ta, tb) whose
   // bit in `wanted` is set (bit 8 (b - tb) + (a - ta)); the others, and those that get no ray,
-  // are written to `out` as misses.
-  void Fill(int ta, int tb, int ea, int eb, uint64_t wanted, RayHit* out) {
+  // are written as misses to `tile_out`, the tile's first sample (rows `cols` apart).
+  void Fill(int ta, int tb, int ea, int eb, uint64_t wanted, RayHit* tile_out) {
     switch (mesh_.kind()) {
       case MeshRays::Kind::kPinhole:
-        return FillAs<MeshRays::Kind::kPinhole>(ta, tb, ea, eb, wanted, out);
+        return FillAs<MeshRays::Kind::kPinhole>(ta, tb, ea, eb, wanted, tile_out);
       case MeshRays::Kind::kTable:
-        return FillAs<MeshRays::Kind::kTable>(ta, tb, ea, eb, wanted, out);
+        return FillAs<MeshRays::Kind::kTable>(ta, tb, ea, eb, wanted, tile_out);
       case MeshRays::Kind::kOrtho:
-        return FillAs<MeshRays::Kind::kOrtho>(ta, tb, ea, eb, wanted, out);
+        return FillAs<MeshRays::Kind::kOrtho>(ta, tb, ea, eb, wanted, tile_out);
     }
   }
 
@@ -344,7 +346,7 @@ class TileStream {
 
  private:
   template <MeshRays::Kind K>
-  void FillAs(int ta, int tb, int ea, int eb, uint64_t wanted, RayHit* out) {
+  void FillAs(int ta, int tb, int ea, int eb, uint64_t wanted, RayHit* tile_out) {
     unsigned n = n_;
     for (int b = tb; b < eb; ++b) {
       for (int a = ta; a < ea; ++a) {
@@ -353,7 +355,7 @@ class TileStream {
         if (((wanted >> slot) & 1) != 0 && mesh_.Ray<K>(a, b, index, &stream_[n])) {
           slot_[n++] = slot;
         } else {
-          out[index] = RayHit{};
+          tile_out[(b - tb) * cols_ + (a - ta)] = RayHit{};
         }
       }
     }
@@ -397,7 +399,10 @@ std::array<uint64_t, 2> ForEachTile(const SampleRect& rect, int num_threads, Mak
   return {rays[0], rays[1]};
 }
 
-}  // namespace
+}  // namespace raycast_internal
+using raycast_internal::ForEachTile;
+using raycast_internal::MeshRays;
+using raycast_internal::TileStream;
 
 CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGrid& grid,
                    RayTable* ray_table, int num_threads, std::vector<RayHit>* hits) {
@@ -410,63 +415,120 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
   stats.rays = ForEachTile(
       stats.rect, num_threads, [&] { return std::make_unique<TileStream>(mesh, grid.cols); },
       [&](TileStream& stream, int ta, int tb, int ea, int eb, uint64_t* tile_rays) {
-        stream.Fill(ta, tb, ea, eb, ~uint64_t{0}, out);
-        stream.Cast(out + grid.Index(ta, tb), tile_rays);
+        RayHit* tile_out = out + grid.Index(ta, tb);
+        stream.Fill(ta, tb, ea, eb, ~uint64_t{0}, tile_out);
+        stream.Cast(tile_out, tile_rays);
       })[0];
   return stats;
+}
+
+class PairCast::Streams {
+ public:
+  explicit Streams(const Impl& impl);
+  TileStream gt;
+  std::optional<TileStream> pred;
+};
+
+struct PairCast::Impl {
+  Impl(const CastTarget& gt, const CastTarget& pred, const SampleGrid& grid, int num_threads,
+       const uint8_t* wanted)
+      : grid(grid),
+        gt_mesh(*gt.scene, *gt.camera, grid, gt.ray_table, num_threads),
+        gt_triangles_wanted(wanted) {
+    gt_rect = gt_mesh.rect();
+    if (gt_rect.Empty() || pred.scene == nullptr) return;
+    pred_mesh.emplace(*pred.scene, *pred.camera, grid, pred.ray_table, num_threads);
+    SampleRect pr = pred_mesh->rect();
+    pr.a0 = std::max(pr.a0, gt_rect.a0);
+    pr.a1 = std::min(pr.a1, gt_rect.a1);
+    pr.b0 = std::max(pr.b0, gt_rect.b0);
+    pr.b1 = std::min(pr.b1, gt_rect.b1);
+    if (!pr.Empty()) pred_rect = pr;
+  }
+
+  const SampleGrid& grid;
+  MeshRays gt_mesh;
+  std::optional<MeshRays> pred_mesh;
+  const uint8_t* gt_triangles_wanted;
+  SampleRect gt_rect, pred_rect;  // pred_rect empty: no predicted rays
+};
+
+PairCast::Streams::Streams(const Impl& impl) : gt(impl.gt_mesh, impl.grid.cols) {
+  if (!impl.pred_rect.Empty()) pred.emplace(*impl.pred_mesh, impl.grid.cols);
+}
+
+PairCast::PairCast(const CastTarget& gt, const CastTarget& pred, const SampleGrid& grid,
+                   int num_threads, const uint8_t* gt_triangles_wanted)
+    : impl_(std::make_unique<Impl>(gt, pred, grid, num_threads, gt_triangles_wanted)) {}
+PairCast::~PairCast() = default;
+const SampleRect& PairCast::gt_rect() const { return impl_->gt_rect; }
+const SampleRect& PairCast::pred_rect() const { return impl_->pred_rect; }
+PairCast::StreamsPtr PairCast::NewStreams() const { return StreamsPtr(new Streams(*impl_)); }
+void PairCast::StreamsDeleter::operator()(Streams* streams) const { delete streams; }
+
+void PairCast::CastRows(int row0, int row1, Streams* s, RayHit* gt_rows, RayHit* pred_rows,
+                        uint64_t rays[2]) const {
+  const Impl& m = *impl_;
+  const SampleRect& gr = m.gt_rect;
+  const SampleRect& pr = m.pred_rect;
+  const size_t cols = m.grid.cols;
+  auto at = [cols, row0](RayHit* rows, int a, int b) {
+    return rows + static_cast<size_t>(b - row0) * cols + a;
+  };
+  const int b0 = std::max(row0, gr.b0), b1 = std::min(row1, gr.b1);
+  if (b0 >= b1) return;
+  ScopedFtzDaz ftz;
+  for (int tb = b0; tb < b1; tb += kTile) {
+    const int eb = std::min(tb + kTile, b1);
+    for (int ta = gr.a0; ta < gr.a1; ta += kTile) {
+      const int ea = std::min(ta + kTile, gr.a1);
+      RayHit* gt_tile = at(gt_rows, ta, tb);
+      s->gt.Fill(ta, tb, ea, eb, ~uint64_t{0}, gt_tile);
+      const uint64_t gt_hit = s->gt.Cast(gt_tile, &rays[0], m.gt_triangles_wanted);
+      if (!s->pred) continue;
+      // The prediction's rays only where the GT hit (SPEC 2.1 compares flows there only), in
+      // the part of the tile inside the prediction's rect.
+      const int pa0 = std::max(ta, pr.a0), pa1 = std::min(ea, pr.a1);
+      const int pb0 = std::max(tb, pr.b0), pb1 = std::min(eb, pr.b1);
+      if (pa0 >= pa1 || pb0 >= pb1) continue;
+      // Bits of the tile's samples, relative to (ta, tb), shifted to the clipped corner.
+      const int shift = (pb0 - tb) * kTile + (pa0 - ta);
+      RayHit* pred_tile = at(pred_rows, pa0, pb0);
+      s->pred->Fill(pa0, pb0, pa1, pb1, gt_hit >> shift, pred_tile);
+      s->pred->Cast(pred_tile, &rays[1]);
+    }
+  }
 }
 
 PairCastStats CastGtAndPrediction(const CastTarget& gt, const CastTarget& pred,
                                   const SampleGrid& grid, int num_threads,
                                   const uint8_t* gt_triangles_wanted) {
-  PairCastStats stats;
   if (gt.hits->size() != grid.Size() ||
       (pred.scene != nullptr && pred.hits->size() != grid.Size())) {
     throw std::invalid_argument("CastGtAndPrediction: hits have the wrong size");
   }
-  const MeshRays gt_mesh(*gt.scene, *gt.camera, grid, gt.ray_table, num_threads);
-  stats.gt.rect = gt_mesh.rect();
-  if (stats.gt.rect.Empty()) return stats;
-  std::optional<MeshRays> pred_mesh;
-  SampleRect pr;
-  if (pred.scene != nullptr) {
-    pred_mesh.emplace(*pred.scene, *pred.camera, grid, pred.ray_table, num_threads);
-    pr = pred_mesh->rect();
-    pr.a0 = std::max(pr.a0, stats.gt.rect.a0);
-    pr.a1 = std::min(pr.a1, stats.gt.rect.a1);
-    pr.b0 = std::max(pr.b0, stats.gt.rect.b0);
-    pr.b1 = std::min(pr.b1, stats.gt.rect.b1);
-    if (pr.Empty()) pr = SampleRect{};
-  }
-  stats.pred.rect = pr;
+  const PairCast cast(gt, pred, grid, num_threads, gt_triangles_wanted);
+  PairCastStats stats;
+  stats.gt.rect = cast.gt_rect();
+  stats.pred.rect = cast.pred_rect();
+  const SampleRect& rect = stats.gt.rect;
+  if (rect.Empty()) return stats;
   RayHit* gt_out = gt.hits->data();
-  RayHit* pred_out = pr.Empty() ? nullptr : pred.hits->data();
-  struct Streams {
-    TileStream gt;
-    std::optional<TileStream> pred;
-  };
-  const std::array<uint64_t, 2> rays = ForEachTile(
-      stats.gt.rect, num_threads,
-      [&] {
-        auto s = std::make_unique<Streams>(Streams{TileStream(gt_mesh, grid.cols), std::nullopt});
-        if (pred_out != nullptr) s->pred.emplace(*pred_mesh, grid.cols);
-        return s;
-      },
-      [&](Streams& s, int ta, int tb, int ea, int eb, uint64_t* tile_rays) {
-        s.gt.Fill(ta, tb, ea, eb, ~uint64_t{0}, gt_out);
-        const uint64_t gt_hit =
-            s.gt.Cast(gt_out + grid.Index(ta, tb), &tile_rays[0], gt_triangles_wanted);
-        if (pred_out == nullptr) return;
-        // The prediction's rays only where the GT hit (SPEC 2.1 compares flows there only), in
-        // the part of the tile inside the prediction's rect.
-        const int pa0 = std::max(ta, pr.a0), pa1 = std::min(ea, pr.a1);
-        const int pb0 = std::max(tb, pr.b0), pb1 = std::min(eb, pr.b1);
-        if (pa0 >= pa1 || pb0 >= pb1) return;
-        // Bits of the tile's samples, relative to (ta, tb), shifted to the clipped corner.
-        const int shift = (pb0 - tb) * kTile + (pa0 - ta);
-        s.pred->Fill(pa0, pb0, pa1, pb1, gt_hit >> shift, pred_out);
-        s.pred->Cast(pred_out + grid.Index(pa0, pb0), &tile_rays[1]);
-      });
+  RayHit* pred_out = stats.pred.rect.Empty() ? nullptr : pred.hits->data();
+  uint64_t rays[2] = {0, 0};
+  // One work item per row of tiles, as in ForEachTile.
+  const int tiles_y = (rect.b1 - rect.b0 + kTile - 1) / kTile;
+#pragma omp parallel num_threads(Threads(num_threads)) reduction(+ : rays[:2])
+  {
+    const PairCast::StreamsPtr streams = cast.NewStreams();
+#pragma omp for schedule(dynamic, 1)
+    for (int tile_row = 0; tile_row < tiles_y; ++tile_row) {
+      const int tb = rect.b0 + tile_row * kTile;
+      const size_t offset = grid.Index(0, tb);
+      cast.CastRows(tb, tb + kTile, streams.get(), gt_out + offset,
+                    pred_out != nullptr ? pred_out + offset : nullptr, rays);
+    }
+  }
   stats.gt.rays = rays[0];
   stats.pred.rays = rays[1];
   return stats;

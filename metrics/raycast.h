@@ -143,4 +143,41 @@ PairCastStats CastGtAndPrediction(const CastTarget& gt, const CastTarget& pred,
                                   const SampleGrid& grid, int num_threads,
                                   const uint8_t* gt_triangles_wanted = nullptr);
 
+// CastGtAndPrediction a band of rows at a time, into the caller's storage for the band, so the
+// caller can use a band's hits while they are in cache (the SSME casts a block of rows and
+// evaluates it at once, with no frame-sized hit arrays). Made once per frame, before any parallel
+// region (a distorted camera's RayTable may be rebuilt here, with `num_threads` threads); the
+// CastTargets' hits are not used. Then CastRows may run on several threads at once for disjoint
+// bands, each thread with its own Streams.
+class PairCast {
+ public:
+  PairCast(const CastTarget& gt, const CastTarget& pred, const SampleGrid& grid, int num_threads,
+           const uint8_t* gt_triangles_wanted = nullptr);
+  ~PairCast();
+  PairCast(const PairCast&) = delete;
+  PairCast& operator=(const PairCast&) = delete;
+
+  const SampleRect& gt_rect() const;    // as CastGtAndPrediction's
+  const SampleRect& pred_rect() const;  // as CastGtAndPrediction's (empty: no predicted rays)
+
+  class Streams;  // one thread's ray streams
+  struct StreamsDeleter {
+    void operator()(Streams* streams) const;
+  };
+  using StreamsPtr = std::unique_ptr<Streams, StreamsDeleter>;
+  StreamsPtr NewStreams() const;
+
+  // The casts of CastGtAndPrediction for the sample rows [row0, row1) of the GT rect, in 8x8
+  // tiles from (gt_rect().a0, max(row0, gt_rect().b0)), with FTZ/DAZ on. Sample (a, b)'s hits
+  // are written to gt_rows[(b - row0) * grid.cols + a] and likewise pred_rows (unused if
+  // pred_rect() is empty), for a inside the rects, as CastGtAndPrediction writes them. The rays
+  // given to Embree are added to rays[0] (GT) and rays[1] (prediction).
+  void CastRows(int row0, int row1, Streams* streams, RayHit* gt_rows, RayHit* pred_rows,
+                uint64_t rays[2]) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 }  // namespace ssme

@@ -484,6 +484,7 @@ struct BlockPartial {
 // counting in place was false sharing on every pixel (2-thread speed-up of the stage 1.34x).
 struct ThreadScratch {
   std::vector<double> gu, gv, gok, pu, pv, pok, err, valid;
+  std::vector<RayHit> gt_rows, pred_rows;    // the block's hits (ProcessBlock)
   std::vector<uint32_t> masks;               // distinct masks seen in the block
   std::vector<uint64_t> mask_gt, mask_both;  // [mask]: coverage counts (GT hit, both hit)
   std::vector<double> mask_sum, mask_count;  // [mask * PaddedWindows(N_H) + h]
@@ -495,8 +496,6 @@ struct FrameWork {
   const SampleGrid* grid;
   SampleRect gt_rect, pred_rect;
   bool pred_present;
-  const RayHit* gt_hits;
-  const RayHit* pred_hits;
   const Triangle* gt_tris;
   const Triangle* pred_tris;
   const MeshRing* gt_ring;
@@ -595,7 +594,10 @@ SSME_ALWAYS_INLINE void FusedRun(const FrameWork& w, const PixelRun& run, Thread
 }
 
 SSME_KERNEL_CLONES
-void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScratch* s) {
+// The block's hits: sample (a, b)'s at gt_rows[(b - kBlockRows block) * grid.cols + a] (and
+// pred_rows), as PairCast::CastRows writes them.
+void ProcessBlock(const FrameWork& w, int block, const RayHit* gt_rows, const RayHit* pred_rows,
+                  BlockPartial* part, ThreadScratch* s) {
   part->Reset();
   s->masks.clear();
   s->mask_gt.clear();
@@ -637,7 +639,8 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
   for (int b = b_begin; b < b_end; ++b) {
     for (int a = w.gt_rect.a0; a < w.gt_rect.a1; ++a) {
       const size_t index = grid.Index(a, b);
-      const RayHit& g = w.gt_hits[index];
+      const size_t in_block = static_cast<size_t>(b - block * kBlockRows) * grid.cols + a;
+      const RayHit& g = gt_rows[in_block];
       if (g.prim == kNoHit) continue;
       const Triangle& gtri = w.gt_tris[g.prim];
       // Region: the vertex with the largest weight, ties to the first (SPEC 2.4).
@@ -667,7 +670,7 @@ void ProcessBlock(const FrameWork& w, int block, BlockPartial* part, ThreadScrat
       }
       ++s->mask_gt[last_mask];
       if (!w.pred_present || !w.pred_rect.Contains(a, b)) continue;
-      const RayHit& p = w.pred_hits[index];
+      const RayHit& p = pred_rows[in_block];
       if (p.prim == kNoHit) continue;
       ++s->mask_both[last_mask];
       if (hmax == 0 || (mask == 0 && w.map == nullptr)) continue;
@@ -785,8 +788,8 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
   const auto& gt_tris = gt.Triangles();
   const auto& pred_tris = pred.Triangles();
 
-  std::vector<RayHit> gt_hits(grid.Size()), pred_hits(grid.Size());
   RayTable gt_table, pred_table;
+  std::vector<ThreadScratch> scratches(threads, ThreadScratch(PaddedWindows(nh)));
 
   const int num_blocks = (grid.rows + kBlockRows - 1) / kBlockRows;
   std::vector<BlockPartial> partials(num_blocks);
@@ -862,20 +865,15 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
         break;
       }
     }
-    {
-      clock = std::chrono::steady_clock::now();
-      const Camera& gt_camera = gt_ring.camera(t);
-      const Camera& pred_camera = pred_ring.camera(t);
-      const PairCastStats stats = CastGtAndPrediction(
-          CastTarget{&*gt_scene, &gt_camera, &gt_table, &gt_hits},
-          CastTarget{pred_present ? &*pred_scene : nullptr, &pred_camera, &pred_table, &pred_hits},
-          grid, threads, map != nullptr ? nullptr : gt_tri_in_region.data());
-      result.timing.cast += Seconds(clock);
-      gt_rect = stats.gt.rect;
-      pred_rect = stats.pred.rect;
-      result.rays_cast += stats.gt.rays + stats.pred.rays;
-    }
     clock = std::chrono::steady_clock::now();
+    const Camera& gt_camera = gt_ring.camera(t);
+    const Camera& pred_camera = pred_ring.camera(t);
+    const PairCast cast(
+        CastTarget{&*gt_scene, &gt_camera, &gt_table, nullptr},
+        CastTarget{pred_present ? &*pred_scene : nullptr, &pred_camera, &pred_table, nullptr}, grid,
+        threads, map != nullptr ? nullptr : gt_tri_in_region.data());
+    gt_rect = cast.gt_rect();
+    pred_rect = cast.pred_rect();
 
     const ProjKind gt_kind = gt_ring.WindowKind(base, hmax);
     const ProjKind pred_kind = pred_ring.WindowKind(base, hmax);
@@ -892,8 +890,6 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
                          gt_rect,
                          pred_rect,
                          pred_present,
-                         gt_hits.data(),
-                         pred_hits.data(),
                          gt_tris.data(),
                          pred_tris.data(),
                          &gt_ring,
@@ -911,14 +907,32 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
                          present_h.data(),
                          map,
                          flow_h};
-#pragma omp parallel num_threads(threads)
+    // A thread casts a block's rows into its own buffers and evaluates the block at once, while
+    // the hits are in cache: frame-sized hit arrays cost the 2-thread cast ~10% in memory traffic
+    // (bench_ssme). Each stage's time is summed over the threads, and the loop's wall time is
+    // split between the stages in that ratio.
+    uint64_t rays[2] = {0, 0};
+    double cast_seconds = 0, evaluate_seconds = 0;
+    const size_t block_samples = static_cast<size_t>(kBlockRows) * grid.cols;
+#pragma omp parallel num_threads(threads) reduction(+ : rays[:2], cast_seconds, evaluate_seconds)
     {
-      ThreadScratch scratch(PaddedWindows(nh));
+      ThreadScratch& scratch = scratches[omp_get_thread_num()];
+      const PairCast::StreamsPtr streams = cast.NewStreams();
+      scratch.gt_rows.resize(block_samples);
+      scratch.pred_rows.resize(block_samples);
 #pragma omp for schedule(dynamic, 1)
       for (int block = block_first; block < block_last; ++block) {
-        ProcessBlock(work, block, &partials[block], &scratch);
+        const auto start = std::chrono::steady_clock::now();
+        cast.CastRows(block * kBlockRows, (block + 1) * kBlockRows, streams.get(),
+                      scratch.gt_rows.data(), scratch.pred_rows.data(), rays);
+        const auto cast_end = std::chrono::steady_clock::now();
+        ProcessBlock(work, block, scratch.gt_rows.data(), scratch.pred_rows.data(),
+                     &partials[block], &scratch);
+        cast_seconds += std::chrono::duration<double>(cast_end - start).count();
+        evaluate_seconds += Seconds(cast_end);
       }
     }
+    result.rays_cast += rays[0] + rays[1];
 
     // Fixed-order reduction over blocks, then EPE_{t:t+h,r} into the SSME_h means.
     std::vector<double> sum(static_cast<size_t>(num_regions) * nh, 0.0);
@@ -935,7 +949,11 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
       }
       result.pixel_windows += part.pixel_windows;
     }
-    result.timing.evaluate += Seconds(clock);
+    const double loop = Seconds(clock);
+    const double busy = cast_seconds + evaluate_seconds;
+    const double cast_share = busy > 0 ? cast_seconds / busy : 0.5;
+    result.timing.cast += loop * cast_share;
+    result.timing.evaluate += loop * (1 - cast_share);
     for (size_t i = 0; i < sum.size(); ++i) {
       if (count[i] > 0) {
         epe_sum[i] += sum[i] / static_cast<double>(count[i]);

@@ -71,7 +71,10 @@ struct SsmeSequenceResult {
   std::vector<ErrorMap> error_maps;       // in the order of options.error_map_frames (valid ones)
   uint64_t rays_cast = 0;                 // for the benchmark program
   uint64_t pixel_windows = 0;             // (p, t, h) triples carried and compared
-  struct Timing {                         // wall seconds per stage, for the benchmark program
+  // Wall seconds per stage, for the benchmark program. Each block of rows is cast and then
+  // evaluated by one thread, so `cast` and `evaluate` split the wall time of that loop in the
+  // ratio of the two stages' thread times.
+  struct Timing {
     double load = 0, build = 0, cast = 0, evaluate = 0;
   } timing;
 };
@@ -89,7 +92,7 @@ struct SsmeInput {
 // non-finite vertices or cameras, naming the frame); never returns numbers computed from invalid
 // data. A GT frame whose mesh covers no sample pixel is not an error; a region with no GT pixel at
 // all gets SSME null with the reason "no GT pixels in region" (coverage 0). Memory: N_H + 1 frames
-// of vertices per mesh plus two hit buffers of the sample grid (issue 3.3).
+// of vertices per mesh plus, per thread, the hits of one block of 8 sample rows (issue 3.3).
 SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& options);
 
 }  // namespace ssme

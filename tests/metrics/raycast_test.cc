@@ -261,6 +261,33 @@ void ComparePairWithSeparateCasts(const Scene& gt_mesh, const Camera& gt_cam,
   CHECK(pair.pred.rays == gt_hit_in_pred_rect);  // undistorted or orthographic: no culled rays
   CHECK(both > 20);
 
+  // PairCast in bands of 5 rows from row 3 (not aligned with the 8x8 tiles), each into its own
+  // band buffer: the same hits inside the rects, the same rays.
+  const PairCast cast(CastTarget{&gt_scene, &gt_cam, &t3, nullptr},
+                      CastTarget{&pred_scene, &pred_cam, &t4, nullptr}, grid, 2,
+                      wanted.empty() ? nullptr : wanted.data());
+  CHECK(cast.gt_rect().b0 == pair.gt.rect.b0);
+  CHECK(cast.pred_rect().a1 == pr.a1);
+  const PairCast::StreamsPtr streams = cast.NewStreams();
+  uint64_t band_rays[2] = {0, 0};
+  std::vector<RayHit> gt_band(5 * grid.cols), pred_band(5 * grid.cols);
+  for (int row0 = 3 - 5; row0 < grid.rows; row0 += 5) {
+    std::fill(gt_band.begin(), gt_band.end(), sentinel);
+    std::fill(pred_band.begin(), pred_band.end(), sentinel);
+    cast.CastRows(row0, row0 + 5, streams.get(), gt_band.data(), pred_band.data(), band_rays);
+    for (int b = std::max(row0, 0); b < row0 + 5 && b < grid.rows; ++b) {
+      for (int a = 0; a < grid.cols; ++a) {
+        const RayHit& g = gt_band[(b - row0) * grid.cols + a];
+        const RayHit& p = pred_band[(b - row0) * grid.cols + a];
+        const size_t i = grid.Index(a, b);
+        REQUIRE(SameHit(g, pair.gt.rect.Contains(a, b) ? gt_hits[i] : sentinel));
+        REQUIRE(SameHit(p, pr.Contains(a, b) ? pred_hits[i] : sentinel));
+      }
+    }
+  }
+  CHECK(band_rays[0] == pair.gt.rays);
+  CHECK(band_rays[1] == pair.pred.rays);
+
   // Without a prediction only the GT is cast.
   std::vector<RayHit> untouched(grid.Size(), sentinel);
   const PairCastStats alone =
