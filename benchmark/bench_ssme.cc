@@ -12,6 +12,7 @@
 #include <xmmintrin.h>
 
 #include <CLI/CLI.hpp>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -155,13 +156,11 @@ std::optional<EmbreeAlone> CastWithEmbreeAlone(const HeadModel& gt_model,
   constexpr int kTile = 8;
   struct Tile {
     int a0, b0, a1, b1;  // the GT rays: samples [a0, a1) x [b0, b1)
-    size_t first;        // into pred_samples
-    int pred;            // number of predicted rays
+    uint64_t pred;       // the predicted rays: bit 8 (b - b0) + (a - a0)
   };
   std::vector<Tile> tiles;
-  std::vector<std::pair<int, int>> pred_samples;
   std::vector<int> row_begin;  // first tile of each row of tiles
-  std::vector<RayHit> gt_hits(grid.Size()), pred_hits(grid.Size());
+  std::vector<RayHit> gt_band(kTile * grid.cols), pred_band(kTile * grid.cols);
   std::vector<float> dx(grid.cols), dy(grid.rows);
   for (int a = 0; a < grid.cols; ++a)
     dx[a] = static_cast<float>((grid.U(a) - camera.cx) / camera.fx);
@@ -176,36 +175,38 @@ std::optional<EmbreeAlone> CastWithEmbreeAlone(const HeadModel& gt_model,
     };
     const ViewScene gs(view(gt_model), gt_model.triangles);
     const ViewScene ps(view(pred_model), pred_model.triangles);
-    const PairCastStats stats = CastGtAndPrediction({&gs, &cam, nullptr, &gt_hits},
-                                                    {&ps, &cam, nullptr, &pred_hits}, grid, 1);
-    const SampleRect& gr = stats.gt.rect;
-    const SampleRect& pr = stats.pred.rect;
+    // The engine's rays, band by band (no frame-sized arrays: the peak RSS stays the engine's).
+    const PairCast cast(CastTarget{&gs, &cam, nullptr, nullptr},
+                        CastTarget{&ps, &cam, nullptr, nullptr}, grid, 1);
+    const SampleRect& gr = cast.gt_rect();
+    const SampleRect& pr = cast.pred_rect();
+    const PairCast::StreamsPtr streams = cast.NewStreams();
+    uint64_t engine_rays[2] = {0, 0};
     tiles.clear();
-    pred_samples.clear();
     row_begin.clear();
     uint64_t rays = 0;
     for (int tb = gr.b0; tb < gr.b1; tb += kTile) {
+      cast.CastRows(tb, tb + kTile, streams.get(), gt_band.data(), pred_band.data(), engine_rays);
       row_begin.push_back(static_cast<int>(tiles.size()));
       const int eb = std::min(tb + kTile, gr.b1);
       for (int ta = gr.a0; ta < gr.a1; ta += kTile) {
         const int ea = std::min(ta + kTile, gr.a1);
-        Tile tile{ta, tb, ea, eb, pred_samples.size(), 0};
+        Tile tile{ta, tb, ea, eb, 0};
         for (int b = tb; b < eb; ++b) {
           for (int a = ta; a < ea; ++a) {
-            if (pr.Contains(a, b) && gt_hits[grid.Index(a, b)].prim != kNoHit) {
-              pred_samples.emplace_back(a, b);
+            if (pr.Contains(a, b) && gt_band[(b - tb) * grid.cols + a].prim != kNoHit) {
+              tile.pred |= uint64_t{1} << ((b - tb) * kTile + (a - ta));
             }
           }
         }
-        tile.pred = static_cast<int>(pred_samples.size() - tile.first);
-        rays += (ea - ta) * (eb - tb) + tile.pred;
+        rays += (ea - ta) * (eb - tb) + std::popcount(tile.pred);
         tiles.push_back(tile);
       }
     }
     row_begin.push_back(static_cast<int>(tiles.size()));
-    if (rays != stats.gt.rays + stats.pred.rays) {
+    if (rays != engine_rays[0] + engine_rays[1]) {
       fmt::print(stderr, "--embree-only: frame {} has {} rays, the engine cast {}\n", t, rays,
-                 stats.gt.rays + stats.pred.rays);
+                 engine_rays[0] + engine_rays[1]);
       return std::nullopt;
     }
     RTCScene gscene = static_cast<RTCScene>(gs.handle());
@@ -243,11 +244,12 @@ std::optional<EmbreeAlone> CastWithEmbreeAlone(const HeadModel& gt_model,
           }
           rtcIntersect1M(gscene, &context, stream, n, sizeof(RTCRayHit));
           if (tile.pred == 0) continue;
-          for (int k = 0; k < tile.pred; ++k) {
-            const auto [a, b] = pred_samples[tile.first + k];
-            set(stream[k], a, b);
+          n = 0;
+          for (uint64_t bits = tile.pred; bits != 0; bits &= bits - 1) {
+            const int slot = std::countr_zero(bits);
+            set(stream[n++], tile.a0 + slot % kTile, tile.b0 + slot / kTile);
           }
-          rtcIntersect1M(pscene, &context, stream, tile.pred, sizeof(RTCRayHit));
+          rtcIntersect1M(pscene, &context, stream, n, sizeof(RTCRayHit));
         }
       }
       _mm_setcsr(csr);
