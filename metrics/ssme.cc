@@ -482,7 +482,9 @@ struct BlockPartial {
 // Per thread. The per-mask sums and coverage counts live here, not in the block's BlockPartial:
 // the blocks' small arrays share cache lines, and the threads work on neighbouring blocks, so
 // counting in place was false sharing on every pixel (2-thread speed-up of the stage 1.34x).
-struct ThreadScratch {
+// One per thread for the whole sequence, side by side in a vector: aligned to cache lines, so the
+// threads' vector headers (changed by push_back and resize) never share one.
+struct alignas(64) ThreadScratch {
   std::vector<double> gu, gv, gok, pu, pv, pok, err, valid;
   std::vector<RayHit> gt_rows, pred_rows;    // the block's hits (ProcessBlock)
   std::vector<uint32_t> masks;               // distinct masks seen in the block
