@@ -371,16 +371,16 @@ class TileStream {
   unsigned n_ = 0;
 };
 
-// Calls tile(*state, ta, tb, ea, eb, rays) for the 8x8 tiles [ta, ea) x [tb, eb) of `rect`
-// (from its corner; the last ones clipped), OpenMP over rows of tiles, FTZ/DAZ on; `state` is
-// made once per thread by make_state(), and the tile adds its rays to rays[0] (GT or the only
-// mesh) and rays[1] (prediction), which are returned summed over the threads.
+// Calls row(*state, tb, eb, rays) for the rows of 8x8 tiles [tb, eb) of `rect` (from its corner;
+// the last one clipped), OpenMP over rows of tiles, FTZ/DAZ on; `state` is made once per thread by
+// make_state(), and the row adds its rays to rays[0] (GT or the only mesh) and rays[1]
+// (prediction), which are returned summed over the threads.
 //
 // One work item per row of tiles: the threads then write disjoint rows of `hits`, never
 // neighbouring pixels of one cache line (items of 4 tiles made the 2-thread cast 1.5x).
-template <typename MakeState, typename TileFn>
-std::array<uint64_t, 2> ForEachTile(const SampleRect& rect, int num_threads, MakeState make_state,
-                                    TileFn tile) {
+template <typename MakeState, typename RowFn>
+std::array<uint64_t, 2> ForEachTileRow(const SampleRect& rect, int num_threads,
+                                       MakeState make_state, RowFn row) {
   uint64_t rays[2] = {0, 0};
   const int tiles_y = (rect.b1 - rect.b0 + kTile - 1) / kTile;
 #pragma omp parallel num_threads(Threads(num_threads)) reduction(+ : rays[:2])
@@ -390,17 +390,14 @@ std::array<uint64_t, 2> ForEachTile(const SampleRect& rect, int num_threads, Mak
 #pragma omp for schedule(dynamic, 1)
     for (int tile_row = 0; tile_row < tiles_y; ++tile_row) {
       const int tb = rect.b0 + tile_row * kTile;
-      const int eb = std::min(tb + kTile, rect.b1);
-      for (int ta = rect.a0; ta < rect.a1; ta += kTile) {
-        tile(*state, ta, tb, std::min(ta + kTile, rect.a1), eb, rays);
-      }
+      row(*state, tb, std::min(tb + kTile, rect.b1), rays);
     }
   }
   return {rays[0], rays[1]};
 }
 
 }  // namespace raycast_internal
-using raycast_internal::ForEachTile;
+using raycast_internal::ForEachTileRow;
 using raycast_internal::MeshRays;
 using raycast_internal::TileStream;
 
@@ -412,12 +409,15 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
   stats.rect = mesh.rect();
   if (stats.rect.Empty()) return stats;
   RayHit* out = hits->data();
-  stats.rays = ForEachTile(
-      stats.rect, num_threads, [&] { return std::make_unique<TileStream>(mesh, grid.cols); },
-      [&](TileStream& stream, int ta, int tb, int ea, int eb, uint64_t* tile_rays) {
-        RayHit* tile_out = out + grid.Index(ta, tb);
-        stream.Fill(ta, tb, ea, eb, ~uint64_t{0}, tile_out);
-        stream.Cast(tile_out, tile_rays);
+  const SampleRect& rect = stats.rect;
+  stats.rays = ForEachTileRow(
+      rect, num_threads, [&] { return std::make_unique<TileStream>(mesh, grid.cols); },
+      [&](TileStream& stream, int tb, int eb, uint64_t* rays) {
+        for (int ta = rect.a0; ta < rect.a1; ta += kTile) {
+          RayHit* tile_out = out + grid.Index(ta, tb);
+          stream.Fill(ta, tb, std::min(ta + kTile, rect.a1), eb, ~uint64_t{0}, tile_out);
+          stream.Cast(tile_out, rays);
+        }
       })[0];
   return stats;
 }
@@ -515,20 +515,13 @@ PairCastStats CastGtAndPrediction(const CastTarget& gt, const CastTarget& pred,
   if (rect.Empty()) return stats;
   RayHit* gt_out = gt.hits->data();
   RayHit* pred_out = stats.pred.rect.Empty() ? nullptr : pred.hits->data();
-  uint64_t rays[2] = {0, 0};
-  // One work item per row of tiles, as in ForEachTile.
-  const int tiles_y = (rect.b1 - rect.b0 + kTile - 1) / kTile;
-#pragma omp parallel num_threads(Threads(num_threads)) reduction(+ : rays[:2])
-  {
-    const PairCast::StreamsPtr streams = cast.NewStreams();
-#pragma omp for schedule(dynamic, 1)
-    for (int tile_row = 0; tile_row < tiles_y; ++tile_row) {
-      const int tb = rect.b0 + tile_row * kTile;
-      const size_t offset = grid.Index(0, tb);
-      cast.CastRows(tb, tb + kTile, streams.get(), gt_out + offset,
-                    pred_out != nullptr ? pred_out + offset : nullptr, rays);
-    }
-  }
+  const std::array<uint64_t, 2> rays = ForEachTileRow(
+      rect, num_threads, [&] { return cast.NewStreams(); },
+      [&](PairCast::Streams& streams, int tb, int eb, uint64_t* row_rays) {
+        const size_t offset = grid.Index(0, tb);
+        cast.CastRows(tb, eb, &streams, gt_out + offset,
+                      pred_out != nullptr ? pred_out + offset : nullptr, row_rays);
+      });
   stats.gt.rays = rays[0];
   stats.pred.rays = rays[1];
   return stats;

@@ -490,7 +490,18 @@ struct alignas(64) ThreadScratch {
   std::vector<uint32_t> masks;               // distinct masks seen in the block
   std::vector<uint64_t> mask_gt, mask_both;  // [mask]: coverage counts (GT hit, both hit)
   std::vector<double> mask_sum, mask_count;  // [mask * PaddedWindows(N_H) + h]
-  explicit ThreadScratch(int n) : gu(n), gv(n), gok(n), pu(n), pv(n), pok(n), err(n), valid(n) {}
+  // n: PaddedWindows(N_H); block_samples: the samples of one block of rows.
+  ThreadScratch(int n, size_t block_samples)
+      : gu(n),
+        gv(n),
+        gok(n),
+        pu(n),
+        pv(n),
+        pok(n),
+        err(n),
+        valid(n),
+        gt_rows(block_samples),
+        pred_rows(block_samples) {}
 };
 
 // Everything a block needs about frame t.
@@ -791,7 +802,8 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
   const auto& pred_tris = pred.Triangles();
 
   RayTable gt_table, pred_table;
-  std::vector<ThreadScratch> scratches(threads, ThreadScratch(PaddedWindows(nh)));
+  std::vector<ThreadScratch> scratches(
+      threads, ThreadScratch(PaddedWindows(nh), static_cast<size_t>(kBlockRows) * grid.cols));
 
   const int num_blocks = (grid.rows + kBlockRows - 1) / kBlockRows;
   std::vector<BlockPartial> partials(num_blocks);
@@ -915,13 +927,10 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
     // split between the stages in that ratio.
     uint64_t rays[2] = {0, 0};
     double cast_seconds = 0, evaluate_seconds = 0;
-    const size_t block_samples = static_cast<size_t>(kBlockRows) * grid.cols;
 #pragma omp parallel num_threads(threads) reduction(+ : rays[:2], cast_seconds, evaluate_seconds)
     {
       ThreadScratch& scratch = scratches[omp_get_thread_num()];
       const PairCast::StreamsPtr streams = cast.NewStreams();
-      scratch.gt_rows.resize(block_samples);
-      scratch.pred_rows.resize(block_samples);
 #pragma omp for schedule(dynamic, 1)
       for (int block = block_first; block < block_last; ++block) {
         const auto start = std::chrono::steady_clock::now();
