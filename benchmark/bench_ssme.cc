@@ -260,6 +260,51 @@ std::optional<EmbreeAlone> CastWithEmbreeAlone(const HeadModel& gt_model,
   return out;
 }
 
+// Per frame, the hits of one mesh's scene as the SSME makes it (TrackedScene: mostly refitted)
+// against those of a fresh build: how many samples differ, and how far apart (mm) the surface
+// points of differing hits are (infinite if one of them is a miss).
+void CheckRefit(const char* name, const HeadModel& model, int frames, int num_threads) {
+  const SampleGrid grid(kWidth, kHeight, 1);
+  const Camera cam(MultifaceLikeCamera());
+  TrackedScene tracked(model.triangles);
+  uint64_t hits = 0, differ = 0;
+  double worst = 0;
+  for (int t = 0; t < frames; ++t) {
+    std::vector<Eigen::Vector3f> v = model.Frame(t);
+    for (auto& x : v) x = ToView(cam, x.cast<double>()).cast<float>();
+    const ViewScene& a = tracked.Update(v);
+    const ViewScene b(v, model.triangles);
+    std::vector<RayHit> ha(grid.Size()), hb(grid.Size());
+    RayTable t1, t2;
+    CastRays(a, cam, grid, &t1, num_threads, &ha);
+    CastRays(b, cam, grid, &t2, num_threads, &hb);
+    auto point = [&](const RayHit& h) {
+      const Triangle& tri = model.triangles[h.prim];
+      return ((1.0 - h.u - h.v) * v[tri[0]].cast<double>() + h.u * v[tri[1]].cast<double>() +
+              h.v * v[tri[2]].cast<double>())
+          .eval();
+    };
+    for (size_t i = 0; i < ha.size(); ++i) {
+      hits += ha[i].prim != kNoHit;
+      if (ha[i].prim == hb[i].prim && ha[i].u == hb[i].u && ha[i].v == hb[i].v) continue;
+      ++differ;
+      if (ha[i].prim == kNoHit || hb[i].prim == kNoHit) {
+        worst = INFINITY;
+        continue;
+      }
+      worst = std::max(worst, (point(ha[i]) - point(hb[i])).norm());
+      if (differ <= 4) {
+        fmt::print("  {} frame {} sample {}: triangle {} (u {}, v {}), fresh build: {} ({}, {})\n",
+                   name, t, i, ha[i].prim, ha[i].u, ha[i].v, hb[i].prim, hb[i].u, hb[i].v);
+      }
+    }
+  }
+  fmt::print(
+      "{}: {} frames, {} builds and {} refits, {} hits, {} differ from fresh builds, "
+      "surface points <= {:.3g} mm apart\n",
+      name, frames, tracked.builds(), tracked.refits(), hits, differ, worst);
+}
+
 }  // namespace
 }  // namespace ssme
 
@@ -277,12 +322,21 @@ int main(int argc, char** argv) {
   app.add_flag("--embree-only", embree_only,
                "after each run, time Embree alone on the run's rays (what limits the ray-cast "
                "stage)");
+  bool check_refit = false;
+  app.add_flag("--check-refit", check_refit,
+               "instead of timing: per frame, compare the hits of the refitted scenes the SSME "
+               "casts against those of fresh builds");
   CLI11_PARSE(app, argc, argv);
 
   HeadModel gt_model(73, 100, 0.03, 0.20, 0.0);     // 7300 vertices, 14256 triangles
   HeadModel pred_model(50, 100, 0.025, 0.19, 0.3);  // 5000 vertices, other triangulation
   gt_model.Precompute();
   pred_model.Precompute();
+  if (check_refit) {
+    CheckRefit("GT", gt_model, frames, 2);
+    CheckRefit("prediction", pred_model, frames, 2);
+    return 0;
+  }
   const ProceduralSource gt(gt_model, frames), pred(pred_model, frames);
 
   SsmeInput input;

@@ -96,8 +96,7 @@ SampleGrid::SampleGrid(int image_width, int image_height, int stride_in)
   rows = count(image_height);
 }
 
-ViewScene::ViewScene(const std::vector<Eigen::Vector3f>& view_vertices,
-                     const std::vector<Triangle>& triangles) {
+void ViewScene::SetBounds(const std::vector<Eigen::Vector3f>& view_vertices) {
   min_.setConstant(std::numeric_limits<double>::infinity());
   max_ = -min_;
   nmin_.setConstant(std::numeric_limits<double>::infinity());
@@ -115,15 +114,24 @@ ViewScene::ViewScene(const std::vector<Eigen::Vector3f>& view_vertices,
       all_in_front_ = false;
     }
   }
+}
+
+ViewScene::ViewScene(const std::vector<Eigen::Vector3f>& view_vertices,
+                     const std::vector<Triangle>& triangles, Updates updates)
+    : num_vertices_(view_vertices.size()), refittable_(updates == Updates::kRefit) {
+  SetBounds(view_vertices);
   empty_ = view_vertices.empty() || triangles.empty();
   if (empty_) return;
 
   RTCDevice device = Device();
   RTCScene scene = rtcNewScene(device);
-  rtcSetSceneFlags(scene, RTC_SCENE_FLAG_NONE);
-  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
+  // Embree refits only a geometry's own BVH, which exists in the two-level structure of scene
+  // quality low (rtcSetGeometryBuildQuality(3)).
+  rtcSetSceneFlags(scene, refittable_ ? RTC_SCENE_FLAG_DYNAMIC : RTC_SCENE_FLAG_NONE);
+  rtcSetSceneBuildQuality(scene, refittable_ ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM);
   RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_MEDIUM);
+  rtcSetGeometryBuildQuality(geometry,
+                             refittable_ ? RTC_BUILD_QUALITY_REFIT : RTC_BUILD_QUALITY_MEDIUM);
   auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
                                                                RTC_FORMAT_FLOAT3, 3 * sizeof(float),
                                                                view_vertices.size()));
@@ -139,14 +147,64 @@ ViewScene::ViewScene(const std::vector<Eigen::Vector3f>& view_vertices,
   }
   rtcCommitGeometry(geometry);
   rtcAttachGeometry(scene, geometry);
-  rtcReleaseGeometry(geometry);
+  rtcReleaseGeometry(geometry);  // the scene holds it
   rtcCommitScene(scene);
   CheckEmbree("rtcCommitScene");
   scene_ = scene;
+  geometry_ = geometry;
+}
+
+void ViewScene::Refit(const std::vector<Eigen::Vector3f>& view_vertices) {
+  if (!refittable_) throw std::logic_error("ViewScene::Refit: the scene was built without kRefit");
+  if (view_vertices.size() != num_vertices_) {
+    throw std::invalid_argument("ViewScene::Refit: " + std::to_string(view_vertices.size()) +
+                                " vertices, the scene has " + std::to_string(num_vertices_));
+  }
+  SetBounds(view_vertices);
+  if (empty_) return;
+  auto geometry = static_cast<RTCGeometry>(geometry_);
+  auto* vertices =
+      static_cast<float*>(rtcGetGeometryBufferData(geometry, RTC_BUFFER_TYPE_VERTEX, 0));
+  for (size_t i = 0; i < num_vertices_; ++i) {
+    for (int c = 0; c < 3; ++c) vertices[3 * i + c] = view_vertices[i][c];
+  }
+  rtcUpdateGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0);
+  rtcCommitGeometry(geometry);
+  rtcCommitScene(static_cast<RTCScene>(scene_));
+  CheckEmbree("rtcCommitScene (refit)");
 }
 
 ViewScene::~ViewScene() {
   if (scene_ != nullptr) rtcReleaseScene(static_cast<RTCScene>(scene_));
+}
+
+const ViewScene& TrackedScene::Update(const std::vector<Eigen::Vector3f>& view_vertices) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (const Eigen::Vector3f& v : view_vertices) {
+    lo = lo.cwiseMin(v.cast<double>());
+    hi = hi.cwiseMax(v.cast<double>());
+  }
+  const Eigen::Vector3d extent =
+      view_vertices.empty() ? Eigen::Vector3d::Zero().eval() : (hi - lo).eval();
+  bool rebuild = !scene_.has_value() || since_build_ >= kRebuildFrames;
+  for (int c = 0; c < 3 && !rebuild; ++c) {
+    // Written so that a zero extent (a flat or collapsed mesh) on either side asks for a build
+    // unless both are zero.
+    rebuild = extent[c] > 2 * built_extent_[c] || built_extent_[c] > 2 * extent[c];
+  }
+  if (rebuild) {
+    scene_.reset();
+    scene_.emplace(view_vertices, triangles_, ViewScene::Updates::kRefit);
+    built_extent_ = extent;
+    since_build_ = 1;
+    ++builds_;
+  } else {
+    scene_->Refit(view_vertices);
+    ++since_build_;
+    ++refits_;
+  }
+  return *scene_;
 }
 
 const std::vector<Eigen::Vector2f>& RayTable::Get(const PinholeCamera& camera,

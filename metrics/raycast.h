@@ -4,8 +4,8 @@
 //
 // Rays live in VIEW space (core/camera.h): the camera frame for a pinhole camera, screen space
 // (u, v, depth) for an orthographic one. A mesh is moved to view space once per frame and its
-// Embree scene is built there; barycentric coordinates are invariant under that affine map, so a
-// hit in view space is the hit of SPEC 2.1.
+// Embree scene is built (or refitted, TrackedScene) there; barycentric coordinates are invariant
+// under that affine map, so a hit in view space is the hit of SPEC 2.1.
 //   pinhole:       origin 0, direction (x', y', 1), (x', y') = undistort((u - cx)/fx, (v - cy)/fy);
 //                  a pixel whose undistortion does not converge is a miss (SPEC 2.6).
 //   orthographic:  origin (u, v, zmin - 1), direction (0, 0, 1), zmin = the smallest view depth of
@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "core/camera.h"
@@ -55,17 +56,27 @@ struct RayHit {
   float u = 0, v = 0;
 };
 
-// A mesh in view space with its Embree scene. One scene per frame is built and cast against once,
-// with ~1.6 M rays: build quality medium (SAH) costs 0.2 ms more per build than low (Morton) and
-// casts 13% faster; high (spatial splits) casts no faster and builds 4x slower (bench_ssme).
-// Not copyable.
+// A mesh in view space with its Embree scene. Build quality medium (SAH): per frame of bench_ssme
+// it builds ~1 ms slower than low (Morton) and casts 12-13% faster; high (spatial splits) casts no
+// faster and builds 4x slower. Not copyable.
 class ViewScene {
  public:
+  // kRefit: the BVH may later be refitted to new positions of the same vertices (Refit). Embree
+  // then builds a two-level structure (scene quality low, geometry quality refit) whose first build
+  // is an SAH build as for kBuildOnly; bench_ssme casts as fast on it.
+  enum class Updates { kBuildOnly, kRefit };
   ViewScene(const std::vector<Eigen::Vector3f>& view_vertices,
-            const std::vector<Triangle>& triangles);
+            const std::vector<Triangle>& triangles, Updates updates = Updates::kBuildOnly);
   ~ViewScene();
   ViewScene(const ViewScene&) = delete;
   ViewScene& operator=(const ViewScene&) = delete;
+
+  // Moves the vertices to `view_vertices` (as many as at construction) and refits the BVH: its
+  // boxes are recomputed, its tree is kept. The nearest hits are those of a scene built on
+  // `view_vertices`, except where a ray meets two triangles at the same distance (a shared edge):
+  // Embree keeps one of them in traversal order, which depends on the tree. Requires kRefit;
+  // throws std::logic_error otherwise and std::invalid_argument on another vertex count.
+  void Refit(const std::vector<Eigen::Vector3f>& view_vertices);
 
   void* handle() const { return scene_; }  // RTCScene
   bool empty() const { return empty_; }    // no vertices or no triangles: every ray misses
@@ -78,11 +89,40 @@ class ViewScene {
   const Eigen::Vector2d& normalized_max() const { return nmax_; }
 
  private:
+  void SetBounds(const std::vector<Eigen::Vector3f>& view_vertices);
+
   void* scene_ = nullptr;
+  void* geometry_ = nullptr;  // RTCGeometry, owned by the scene; kept for Refit
+  size_t num_vertices_ = 0;
+  bool refittable_ = false;
   bool empty_ = true;
   bool all_in_front_ = false;
   Eigen::Vector3d min_, max_;
   Eigen::Vector2d nmin_, nmax_;
+};
+
+// The scene of one mesh (fixed triangles, moving vertices) through a sequence: Update gives the
+// scene of the next frame. A refit costs ~1/6 of an SAH build on bench_ssme's meshes and casts as
+// fast, but its tree is the one built for an earlier frame, which suits that frame's shape: a
+// tree built on a degenerate frame (a tracker's collapsed output, say) would make later casts slow,
+// never wrong. So the scene is rebuilt on the first frame, when kRebuildFrames frames have passed
+// since the last build, and when the vertices' bounding box has grown or shrunk by more than 2x
+// along an axis since then; otherwise it is refitted.
+class TrackedScene {
+ public:
+  static constexpr int kRebuildFrames = 16;
+  // `triangles` must outlive the TrackedScene.
+  explicit TrackedScene(const std::vector<Triangle>& triangles) : triangles_(triangles) {}
+  const ViewScene& Update(const std::vector<Eigen::Vector3f>& view_vertices);
+  int builds() const { return builds_; }
+  int refits() const { return refits_; }
+
+ private:
+  const std::vector<Triangle>& triangles_;
+  std::optional<ViewScene> scene_;
+  Eigen::Vector3d built_extent_;  // of the vertices at the last build
+  int since_build_ = 0;
+  int builds_ = 0, refits_ = 0;
 };
 
 // Per sample pixel, the view direction (x', y') of a distorted pinhole camera (NaN where the

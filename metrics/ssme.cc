@@ -838,6 +838,8 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
     }
   }
 
+  // The Embree scene of each mesh follows it through the sequence, refitted from frame to frame.
+  TrackedScene gt_tracked(gt_tris), pred_tracked(pred_tris);
   for (size_t t = 0; t < num_frames; ++t) {
     if (t > 0 && t + nh < num_frames) {
       // Slot of frame t - 1, no longer needed, takes frame t + N_H.
@@ -851,12 +853,13 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
 
     SampleRect gt_rect, pred_rect;
     const bool pred_present = pred_ring.Present(t);
-    std::optional<ViewScene> gt_scene, pred_scene;
+    const ViewScene* gt_scene = nullptr;
+    const ViewScene* pred_scene = nullptr;
     clock = std::chrono::steady_clock::now();
     BothHalves(
-        threads > 1, [&] { gt_scene.emplace(gt_ring.view_float(t), gt_tris); },
+        threads > 1, [&] { gt_scene = &gt_tracked.Update(gt_ring.view_float(t)); },
         [&] {
-          if (pred_present) pred_scene.emplace(pred_ring.view_float(t), pred_tris);
+          if (pred_present) pred_scene = &pred_tracked.Update(pred_ring.view_float(t));
         });
     result.timing.build += Seconds(clock);
     // Error map of this frame, if requested (before the cast: a frame with a map casts every
@@ -882,10 +885,9 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
     clock = std::chrono::steady_clock::now();
     const Camera& gt_camera = gt_ring.camera(t);
     const Camera& pred_camera = pred_ring.camera(t);
-    const PairCast cast(
-        CastTarget{&*gt_scene, &gt_camera, &gt_table, nullptr},
-        CastTarget{pred_present ? &*pred_scene : nullptr, &pred_camera, &pred_table, nullptr}, grid,
-        threads, map != nullptr ? nullptr : gt_tri_in_region.data());
+    const PairCast cast(CastTarget{gt_scene, &gt_camera, &gt_table, nullptr},
+                        CastTarget{pred_scene, &pred_camera, &pred_table, nullptr}, grid, threads,
+                        map != nullptr ? nullptr : gt_tri_in_region.data());
     gt_rect = cast.gt_rect();
     pred_rect = cast.pred_rect();
 

@@ -71,7 +71,8 @@ struct SsmeSequenceResult {
   std::vector<ErrorMap> error_maps;       // in the order of options.error_map_frames (valid ones)
   uint64_t rays_cast = 0;                 // for the benchmark program
   uint64_t pixel_windows = 0;             // (p, t, h) triples carried and compared
-  // Wall seconds per stage, for the benchmark program. Each block of rows is cast and then
+  // Wall seconds per stage, for the benchmark program. `build`: the Embree scenes' builds and
+  // refits (TrackedScene). Each block of rows is cast and then
   // evaluated by one thread, so `cast` and `evaluate` split the wall time of that loop in the
   // ratio of the two stages' thread times.
   struct Timing {

@@ -314,5 +314,86 @@ TEST_CASE("the paired cast equals separate casts where the GT hit", "[raycast]")
   ComparePairWithSeparateCasts(TestScene(), cam, screen, OrthographicCamera{});
 }
 
+// A 21 x 21 vertex sheet in front of TestCamera, waving and drifting with frame f: every
+// triangle moves differently, so a refitted tree differs from a fresh one.
+Scene WavingSheet(int f) {
+  Scene s;
+  const int n = 21;
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const double x = -6 + 12.0 * i / (n - 1) + 0.07 * f, y = -5 + 10.0 * j / (n - 1);
+      const double z = 10 + 0.8 * std::sin(0.9 * x + 0.3 * f) * std::cos(0.7 * y - 0.1 * f);
+      s.vertices.emplace_back(x + 0.05 * std::sin(3.1 * y + f), y, z);
+    }
+  }
+  for (int j = 0; j + 1 < n; ++j) {
+    for (int i = 0; i + 1 < n; ++i) {
+      const uint32_t k = j * n + i;
+      s.triangles.push_back({k, k + 1, k + n});
+      s.triangles.push_back({k + 1, k + n + 1, k + n});
+    }
+  }
+  return s;
+}
+
+TEST_CASE("a refitted scene casts the hits of a fresh build", "[raycast]") {
+  const PinholeCamera cam = TestCamera();
+  const SampleGrid grid(96, 72, 1);
+  const Scene first = WavingSheet(0);
+  TrackedScene tracked(first.triangles);
+  int compared = 0, hit = 0;
+  for (int f = 0; f < 40; ++f) {
+    const Scene s = WavingSheet(f);
+    const ViewScene& scene = tracked.Update(s.vertices);
+    const ViewScene fresh(s.vertices, s.triangles);
+    CHECK(scene.min() == fresh.min());
+    CHECK(scene.normalized_max() == fresh.normalized_max());
+    RayTable t1, t2;
+    std::vector<RayHit> a(grid.Size()), b(grid.Size());
+    const CastStats sa = CastRays(scene, cam, grid, &t1, 2, &a);
+    const CastStats sb = CastRays(fresh, cam, grid, &t2, 2, &b);
+    CHECK(sa.rays == sb.rays);
+    for (size_t i = 0; i < a.size(); ++i) {
+      REQUIRE(SameHit(a[i], b[i]));
+      hit += a[i].prim != kNoHit;
+    }
+    ++compared;
+  }
+  CHECK(compared == 40);
+  CHECK(hit > 40 * 3000);
+  // Builds on frames 0, 16 and 32 (TrackedScene::kRebuildFrames), refits on the others.
+  CHECK(tracked.builds() == 3);
+  CHECK(tracked.refits() == 37);
+}
+
+TEST_CASE("a tracked scene rebuilds after a collapsed frame", "[raycast]") {
+  Scene s = WavingSheet(0);
+  const std::vector<Eigen::Vector3f> sheet = s.vertices;
+  TrackedScene tracked(s.triangles);
+  std::vector<Eigen::Vector3f> collapsed(sheet.size(), Eigen::Vector3f(0.5f, 0.25f, 10));
+  collapsed[7].x() += 1e-3f;  // a tree built here is no tree for the sheet
+  tracked.Update(collapsed);
+  tracked.Update(sheet);  // extent grew far beyond 2x: a build, not a refit
+  CHECK(tracked.builds() == 2);
+  CHECK(tracked.refits() == 0);
+  std::vector<Eigen::Vector3f> moved = sheet;
+  for (auto& v : moved) v *= 1.5f;  // 1.5x: refitted
+  tracked.Update(moved);
+  CHECK(tracked.builds() == 2);
+  CHECK(tracked.refits() == 1);
+  for (auto& v : moved) v.z() = 10;  // flat: the z extent shrank to 0, so a build
+  tracked.Update(moved);
+  CHECK(tracked.builds() == 3);
+}
+
+TEST_CASE("refitting checks its use", "[raycast]") {
+  const Scene s = WavingSheet(0);
+  ViewScene fixed(s.vertices, s.triangles);
+  CHECK_THROWS_AS(fixed.Refit(s.vertices), std::logic_error);
+  ViewScene refittable(s.vertices, s.triangles, ViewScene::Updates::kRefit);
+  std::vector<Eigen::Vector3f> fewer(s.vertices.begin(), s.vertices.end() - 1);
+  CHECK_THROWS_AS(refittable.Refit(fewer), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace ssme
