@@ -57,7 +57,7 @@ struct RayHit {
 };
 
 // A mesh in view space with its Embree scene. Build quality medium (SAH): per frame of bench_ssme
-// it builds ~1 ms slower than low (Morton) and casts 12-13% faster; high (spatial splits) casts no
+// it builds ~1 ms slower than low (Morton) and casts ~14% faster; high (spatial splits) casts no
 // faster and builds 4x slower. Not copyable.
 class ViewScene {
  public:
