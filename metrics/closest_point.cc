@@ -14,6 +14,42 @@
 
 namespace ssme {
 
+// Named, not anonymous: ClosestPointIndex::Impl (external linkage) holds these types, and GCC
+// warns about such fields (-Wsubobject-linkage) when this file is part of a unity build.
+namespace closest_point_internal {
+
+// A triangle with the quantities of the point-triangle routine that do not depend on p,
+// computed once per triangle by exactly the expressions the routine would use (so the results
+// are bitwise those of computing them per query).
+struct alignas(64) PreparedTriangle {
+  // The face-region shortcut reads the first 96 bytes only (two cache lines).
+  Eigen::Vector3d a, ab, ac;
+  // The inverse of the Gram matrix [ab.ab ab.ac; ab.ac ac.ac] (g00, g01, g11) for the face-region
+  // shortcut below, used when `well_shaped`.
+  double g00, g01, g11;
+  Eigen::Vector3d b, c;
+  bool degenerate, well_shaped;
+};
+
+struct VertexCloud {
+  std::vector<Eigen::Vector3d> points;
+  size_t kdtree_get_point_count() const { return points.size(); }
+  double kdtree_get_pt(size_t idx, size_t dim) const { return points[idx][dim]; }
+  template <class Bbox>
+  bool kdtree_get_bbox(Bbox&) const {
+    return false;
+  }
+};
+
+using KdTree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, VertexCloud>,
+                                        VertexCloud, 3, uint32_t>;
+
+}  // namespace closest_point_internal
+using closest_point_internal::KdTree;
+using closest_point_internal::PreparedTriangle;
+using closest_point_internal::VertexCloud;
+
 namespace {
 
 constexpr uint32_t kNoTriangle = std::numeric_limits<uint32_t>::max();
@@ -85,19 +121,6 @@ bool VertexOrEdgeRegion(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
   }
   return false;
 }
-
-// A triangle with the quantities of the point-triangle routine that do not depend on p,
-// computed once per triangle by exactly the expressions the routine would use (so the results
-// are bitwise those of computing them per query).
-struct alignas(64) PreparedTriangle {
-  // The face-region shortcut reads the first 96 bytes only (two cache lines).
-  Eigen::Vector3d a, ab, ac;
-  // The inverse of the Gram matrix [ab.ab ab.ac; ab.ac ac.ac] (g00, g01, g11) for the face-region
-  // shortcut below, used when `well_shaped`.
-  double g00, g01, g11;
-  Eigen::Vector3d b, c;
-  bool degenerate, well_shaped;
-};
 
 PreparedTriangle Prepare(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                          const Eigen::Vector3d& c) {
@@ -191,20 +214,6 @@ TrianglePoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vect
 }
 
 namespace {
-
-struct VertexCloud {
-  std::vector<Eigen::Vector3d> points;
-  size_t kdtree_get_point_count() const { return points.size(); }
-  double kdtree_get_pt(size_t idx, size_t dim) const { return points[idx][dim]; }
-  template <class Bbox>
-  bool kdtree_get_bbox(Bbox&) const {
-    return false;
-  }
-};
-
-using KdTree =
-    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, VertexCloud>,
-                                        VertexCloud, 3, uint32_t>;
 
 // One Embree device for the process: creating one per mesh would start a thread pool each time.
 RTCDevice SharedDevice() {
