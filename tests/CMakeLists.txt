@@ -47,7 +47,7 @@ endforeach()
 # ctest -j starts the costliest tests first, by the timings of earlier runs; a clean clone (CI) has
 # none, and started the longest sanitizer tests last. Their seconds (under ASan + UBSan where CI
 # runs them there, else release; docs/reliability.md) stand in until ctest has its own.
-set_tests_properties(synthetic_behaviour_test PROPERTIES COST 120)
+set_tests_properties(synthetic_behaviour_test PROPERTIES COST 19)
 set_tests_properties(reliability_bad_inputs PROPERTIES COST 100)
 set_tests_properties(synthetic_generator_test PROPERTIES COST 60)
 set_tests_properties(e2e_cli_test PROPERTIES COST 48)
