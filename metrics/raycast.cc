@@ -179,28 +179,29 @@ ViewScene::~ViewScene() {
 }
 
 const ViewScene& TrackedScene::Update(const std::vector<Eigen::Vector3f>& view_vertices) {
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector3d hi = -lo;
-  for (const Eigen::Vector3f& v : view_vertices) {
-    lo = lo.cwiseMin(v.cast<double>());
-    hi = hi.cwiseMax(v.cast<double>());
-  }
-  const Eigen::Vector3d extent =
-      view_vertices.empty() ? Eigen::Vector3d::Zero().eval() : (hi - lo).eval();
+  // The refit computes the vertices' box, which decides whether the frame needs a build instead
+  // (a refit wasted on such a rare frame costs less than a second pass over the vertices).
+  auto extent_of = [&](const ViewScene& scene) {
+    return view_vertices.empty() ? Eigen::Vector3d::Zero().eval()
+                                 : (scene.max() - scene.min()).eval();
+  };
   bool rebuild = !scene_.has_value() || since_build_ >= kRebuildFrames;
-  for (int c = 0; c < 3 && !rebuild; ++c) {
-    // Written so that a zero extent (a flat or collapsed mesh) on either side asks for a build
-    // unless both are zero.
-    rebuild = extent[c] > 2 * built_extent_[c] || built_extent_[c] > 2 * extent[c];
+  if (!rebuild) {
+    scene_->Refit(view_vertices);
+    const Eigen::Vector3d extent = extent_of(*scene_);
+    for (int c = 0; c < 3 && !rebuild; ++c) {
+      // Written so that a zero extent (a flat or collapsed mesh) on either side asks for a build
+      // unless both are zero.
+      rebuild = extent[c] > 2 * built_extent_[c] || built_extent_[c] > 2 * extent[c];
+    }
   }
   if (rebuild) {
     scene_.reset();
     scene_.emplace(view_vertices, triangles_, ViewScene::Updates::kRefit);
-    built_extent_ = extent;
+    built_extent_ = extent_of(*scene_);
     since_build_ = 1;
     ++builds_;
   } else {
-    scene_->Refit(view_vertices);
     ++since_build_;
     ++refits_;
   }

@@ -838,28 +838,22 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
                                  input.gt_vertex_regions.size(), gt_ring.num_vertices()));
   }
   const uint32_t* vertex_regions = input.gt_vertex_regions.data();
-  // GT triangles with a vertex in some region. A GT pixel on any other triangle belongs to no
-  // region (SPEC 2.4 labels it by one of its triangle's vertices), so unless its frame has an
-  // error map it needs no predicted ray: the cast skips it (CastGtAndPrediction).
+  // Per GT triangle: whether a vertex is in some region, and the region mask its three vertices
+  // share, or kMixedRegions.
+  //  - A GT pixel on a triangle with no vertex in a region belongs to no region (SPEC 2.4 labels it
+  //    by one of its triangle's vertices), so unless its frame has an error map it needs no
+  //    predicted ray: the cast skips it (CastGtAndPrediction).
+  //  - With a shared mask a pixel gets its regions with one load instead of finding the vertex of
+  //    largest weight, with the same masks (carry+compare ~3% faster on bench_ssme).
   std::vector<uint8_t> gt_tri_in_region(gt_tris.size(), 0);
-  if (num_frames > 0) {
-    for (size_t i = 0; i < gt_tris.size(); ++i) {
-      for (uint32_t v : gt_tris[i]) gt_tri_in_region[i] |= (vertex_regions[v] & region_bits) != 0;
-    }
-  }
-
-  // Per GT triangle, the region mask its three vertices share, or kMixedRegions: most pixels then
-  // get their regions with one load instead of finding the vertex of largest weight, with the
-  // same masks (carry+compare ~3% faster on bench_ssme).
   std::vector<uint64_t> gt_tri_regions(gt_tris.size(), kMixedRegions);
   if (num_frames > 0) {
     for (size_t i = 0; i < gt_tris.size(); ++i) {
       const Triangle& tri = gt_tris[i];
-      const uint32_t m0 = vertex_regions[tri[0]] & region_bits;
-      if (m0 == (vertex_regions[tri[1]] & region_bits) &&
-          m0 == (vertex_regions[tri[2]] & region_bits)) {
-        gt_tri_regions[i] = m0;
-      }
+      uint32_t m[3];
+      for (int k = 0; k < 3; ++k) m[k] = vertex_regions[tri[k]] & region_bits;
+      gt_tri_in_region[i] = (m[0] | m[1] | m[2]) != 0;
+      if (m[0] == m[1] && m[0] == m[2]) gt_tri_regions[i] = m[0];
     }
   }
 
