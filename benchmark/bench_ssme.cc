@@ -137,11 +137,11 @@ double PeakRssMiB() {
 }
 
 // What limits the ray-cast stage (--embree-only): the engine's rays of every frame cast with the
-// engine's calls (rtcIntersect1M on 8x8 tiles, coherent flag, OpenMP over rows of tiles, FTZ/DAZ)
-// and the least other work any caller needs: a tile's rays are written into one small stream per
-// thread (direction, tfar, geomID; the other fields once) and the hits are not read. Which
-// samples get a predicted ray (those where the GT hit, in the prediction's rect: every GT
-// triangle is in a region here) is found before the clock starts. The rest of the engine's stage
+// engine's calls (rtcIntersectNM, four 16-ray SOA packets per 8x8 tile, coherent flag, OpenMP
+// over rows of tiles, FTZ/DAZ) and the least other work any caller needs: a tile's rays are
+// written into the packets (direction, tfar, geomID; the other fields once) and the hits are not
+// read. Which samples get a predicted ray (those where the GT hit, in the prediction's rect:
+// every GT triangle is in a region here) is found before the clock starts. The rest of the engine's stage
 // is its own work: choosing the rays and storing the hits.
 struct EmbreeAlone {
   uint64_t rays = 0;
@@ -221,35 +221,40 @@ std::optional<EmbreeAlone> CastWithEmbreeAlone(const HeadModel& gt_model,
       RTCIntersectContext context;
       rtcInitIntersectContext(&context);
       context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-      alignas(64) RTCRayHit stream[kTile * kTile];
-      for (RTCRayHit& r : stream) {
-        r = RTCRayHit{};
-        r.ray.dir_z = 1.0f;
-        r.ray.mask = 0xFFFFFFFFu;
-        r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      constexpr float kInf = std::numeric_limits<float>::infinity();
+      RTCRayHit16 packets[4];  // sample (a0 + i % 8, b0 + i / 8) in lane i % 16 of packet i / 16
+      for (RTCRayHit16& p : packets) {
+        for (int j = 0; j < 16; ++j) {
+          p.ray.org_x[j] = p.ray.org_y[j] = p.ray.org_z[j] = 0.0f;
+          p.ray.dir_z[j] = 1.0f;
+          p.ray.tnear[j] = p.ray.time[j] = 0.0f;
+          p.ray.mask[j] = 0xFFFFFFFFu;
+          p.ray.id[j] = static_cast<unsigned>(j);
+          p.ray.flags[j] = 0;
+          p.hit.instID[0][j] = RTC_INVALID_GEOMETRY_ID;
+        }
       }
-      auto set = [&](RTCRayHit& r, int a, int b) {
-        r.ray.dir_x = dx[a];
-        r.ray.dir_y = dy[b];
-        r.ray.tfar = std::numeric_limits<float>::infinity();
-        r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      // Queues the tile's samples whose bit is set (inactive lanes: tfar < tnear) and casts them.
+      auto cast = [&](RTCScene scene, const Tile& tile, uint64_t bits) {
+        for (int i = 0; i < kTile * kTile; ++i) {
+          RTCRayHit16& p = packets[i / 16];
+          const int a = tile.a0 + i % kTile, b = tile.b0 + i / kTile;
+          const bool ray = a < tile.a1 && b < tile.b1 && ((bits >> i) & 1) != 0;
+          p.ray.dir_x[i % 16] = ray ? dx[a] : 0.0f;
+          p.ray.dir_y[i % 16] = ray ? dy[b] : 0.0f;
+          p.ray.tfar[i % 16] = ray ? kInf : -kInf;
+          p.hit.geomID[i % 16] = RTC_INVALID_GEOMETRY_ID;
+        }
+        const unsigned m = static_cast<unsigned>((63 - std::countl_zero(bits)) / 16 + 1);
+        rtcIntersectNM(scene, &context, reinterpret_cast<RTCRayHitN*>(packets), 16, m,
+                       sizeof(RTCRayHit16));
       };
 #pragma omp for schedule(dynamic, 1)
       for (int row = 0; row < rows; ++row) {
         for (int i = row_begin[row]; i < row_begin[row + 1]; ++i) {
           const Tile& tile = tiles[i];
-          unsigned n = 0;
-          for (int b = tile.b0; b < tile.b1; ++b) {
-            for (int a = tile.a0; a < tile.a1; ++a) set(stream[n++], a, b);
-          }
-          rtcIntersect1M(gscene, &context, stream, n, sizeof(RTCRayHit));
-          if (tile.pred == 0) continue;
-          n = 0;
-          for (uint64_t bits = tile.pred; bits != 0; bits &= bits - 1) {
-            const int slot = std::countr_zero(bits);
-            set(stream[n++], tile.a0 + slot % kTile, tile.b0 + slot / kTile);
-          }
-          rtcIntersect1M(pscene, &context, stream, n, sizeof(RTCRayHit));
+          cast(gscene, tile, ~uint64_t{0});
+          if (tile.pred != 0) cast(pscene, tile, tile.pred);
         }
       }
       _mm_setcsr(csr);

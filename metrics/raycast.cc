@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <memory>
 #include <mutex>
@@ -22,6 +23,7 @@ namespace ssme {
 namespace {
 
 constexpr int kTile = 8;
+constexpr int kLanes = 16;  // rays per SOA packet (RTCRayHit16)
 
 RTCDevice Device() {
   static RTCDevice device = [] {
@@ -296,19 +298,22 @@ class MeshRays {
   // Embree reads a ray's origin, direction, tnear, time, mask and flags and writes only tfar and
   // the hit: the fields common to every ray are set once per thread, and a ray then costs its
   // direction (or orthographic origin), tfar and geomID (cast -2-3% on bench_ssme).
-  void InitStream(RTCRayHit* stream, int size) const {
-    for (int i = 0; i < size; ++i) {
-      RTCRayHit& r = stream[i];
-      r.ray.org_x = r.ray.org_y = 0.0f;
-      r.ray.org_z = pinhole_ == nullptr ? ortho_z_ : 0.0f;
-      r.ray.dir_x = r.ray.dir_y = 0.0f;
-      r.ray.dir_z = 1.0f;
-      r.ray.tnear = 0.0f;
-      r.ray.time = 0.0f;
-      r.ray.mask = 0xFFFFFFFFu;  // Debian's Embree is built with ray masks
-      r.ray.id = static_cast<unsigned>(i);
-      r.ray.flags = 0;
-      r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  void InitPackets(RTCRayHit16* packets, int count) const {
+    for (int k = 0; k < count; ++k) {
+      RTCRayHit16& p = packets[k];
+      for (int j = 0; j < kLanes; ++j) {
+        p.ray.org_x[j] = p.ray.org_y[j] = 0.0f;
+        p.ray.org_z[j] = pinhole_ == nullptr ? ortho_z_ : 0.0f;
+        p.ray.dir_x[j] = p.ray.dir_y[j] = 0.0f;
+        p.ray.dir_z[j] = 1.0f;
+        p.ray.tnear[j] = 0.0f;
+        p.ray.tfar[j] = -std::numeric_limits<float>::infinity();  // inactive: tnear > tfar
+        p.ray.time[j] = 0.0f;
+        p.ray.mask[j] = 0xFFFFFFFFu;  // Debian's Embree is built with ray masks
+        p.ray.id[j] = static_cast<unsigned>(k * kLanes + j);
+        p.ray.flags[j] = 0;
+        p.hit.instID[0][j] = RTC_INVALID_GEOMETRY_ID;
+      }
     }
   }
 
@@ -319,13 +324,14 @@ class MeshRays {
     return pinhole_ == nullptr ? Kind::kOrtho : table_ != nullptr ? Kind::kTable : Kind::kPinhole;
   }
 
-  // Writes the varying fields of sample (a, b)'s ray into `r`; false if the sample is a miss
-  // without a ray (a distorted pixel whose undistortion failed or that lies outside the box).
+  // Writes the direction (orthographic: origin) of sample (a, b)'s ray into lane j of `p`; false
+  // if the sample is a miss without a ray (a distorted pixel whose undistortion failed or that
+  // lies outside the box).
   template <Kind K>
-  bool Ray(int a, int b, size_t index, RTCRayHit* r) const {
+  bool Ray(int a, int b, size_t index, RTCRayHit16* p, int j) const {
     if constexpr (K == Kind::kOrtho) {
-      r->ray.org_x = static_cast<float>(grid_.U(a));
-      r->ray.org_y = static_cast<float>(grid_.V(b));
+      p->ray.org_x[j] = static_cast<float>(grid_.U(a));
+      p->ray.org_y[j] = static_cast<float>(grid_.V(b));
     } else if constexpr (K == Kind::kTable) {
       const Eigen::Vector2f& d = table_[index];
       // NaN (undistortion failed) fails both comparisons.
@@ -333,14 +339,12 @@ class MeshRays {
                                                  d.y() >= nlo_.y() && d.y() <= nhi_.y())
                                               : (d.x() == d.x() && d.y() == d.y());
       if (!inside) return false;
-      r->ray.dir_x = d.x();
-      r->ray.dir_y = d.y();
+      p->ray.dir_x[j] = d.x();
+      p->ray.dir_y[j] = d.y();
     } else {
-      r->ray.dir_x = column_dx_[a];
-      r->ray.dir_y = row_dy_[b];
+      p->ray.dir_x[j] = column_dx_[a];
+      p->ray.dir_y[j] = row_dy_[b];
     }
-    r->ray.tfar = std::numeric_limits<float>::infinity();
-    r->hit.geomID = RTC_INVALID_GEOMETRY_ID;
     return true;
   }
 
@@ -356,78 +360,126 @@ class MeshRays {
   std::vector<float> column_dx_, row_dy_;
 };
 
-// One thread's rays of one 8x8 tile, and the cast.
+// One thread's rays of one 8x8 tile, and the cast: four 16-ray SOA packets, sample (a, b) of the
+// tile in lane (b - tb) * 8 + (a - ta) of the row-major sequence, cast as one coherent stream of
+// packets (rtcIntersectNM). Samples without a ray stay in their lane, inactive (tnear > tfar), so
+// a packet always holds two neighbouring rows of the tile. Against one rtcIntersect1M of the
+// tile's rays, this skips Embree's AOS-to-SOA gather and scatter on every ray, and the
+// prediction's packets stay square rather than compacted: Embree alone casts the engine's rays
+// at ~119-130 M rays/s this way against ~93-104 M rays/s (bench_ssme --embree-only, session 9).
 class TileStream {
  public:
   TileStream(const MeshRays& mesh, size_t cols) : mesh_(mesh), cols_(cols) {
-    mesh.InitStream(stream_, kTile * kTile);
+    mesh.InitPackets(packets_, kPackets);
     rtcInitIntersectContext(&context_);
     context_.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   }
 
   // Queues the rays of the samples [ta, ea) x [tb, eb) of the tile with corner (ta, tb) whose
-  // bit in `wanted` is set (bit 8 (b - tb) + (a - ta)); the others, and those that get no ray,
-  // are written as misses to `tile_out`, the tile's first sample (rows `cols` apart).
-  void Fill(int ta, int tb, int ea, int eb, uint64_t wanted, RayHit* tile_out) {
+  // bit in `wanted` is set (bit 8 (b - tb) + (a - ta)); Cast writes the others, and those that
+  // get no ray, as misses.
+  void Fill(int ta, int tb, int ea, int eb, uint64_t wanted) {
     switch (mesh_.kind()) {
       case MeshRays::Kind::kPinhole:
-        return FillAs<MeshRays::Kind::kPinhole>(ta, tb, ea, eb, wanted, tile_out);
+        return FillAs<MeshRays::Kind::kPinhole>(ta, tb, ea, eb, wanted);
       case MeshRays::Kind::kTable:
-        return FillAs<MeshRays::Kind::kTable>(ta, tb, ea, eb, wanted, tile_out);
+        return FillAs<MeshRays::Kind::kTable>(ta, tb, ea, eb, wanted);
       case MeshRays::Kind::kOrtho:
-        return FillAs<MeshRays::Kind::kOrtho>(ta, tb, ea, eb, wanted, tile_out);
+        return FillAs<MeshRays::Kind::kOrtho>(ta, tb, ea, eb, wanted);
     }
   }
 
-  // Casts the queued rays, writes their hits to the tile whose first sample is `tile_out`, and
-  // returns as bits the tile's samples that hit a triangle whose `wanted` entry is non-zero (any
-  // triangle without `wanted`). `rays` counts the rays given to Embree.
+  // Casts the queued rays, writes the hits (or misses) of the tile's samples to the tile whose
+  // first sample is `tile_out`, and returns as bits the samples that hit a triangle whose
+  // `wanted` entry is non-zero (any triangle without `wanted`). `rays` counts the rays given to
+  // Embree.
   uint64_t Cast(RayHit* tile_out, uint64_t* rays, const uint8_t* wanted = nullptr) {
-    uint64_t hit_bits = 0;
-    const unsigned n = n_;
-    if (n == 0) return hit_bits;
-    n_ = 0;
-    rtcIntersect1M(mesh_.scene(), &context_, stream_, n, sizeof(RTCRayHit));
-    *rays += n;
-    for (unsigned i = 0; i < n; ++i) {
-      const RTCRayHit& r = stream_[i];
-      const uint32_t slot = slot_[i];
-      RayHit& h = tile_out[(slot / kTile) * cols_ + slot % kTile];
-      const bool hit = r.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-      h.prim = hit ? r.hit.primID : kNoHit;
-      h.u = hit ? r.hit.u : 0.0f;
-      h.v = hit ? r.hit.v : 0.0f;
-      const bool keep = hit && (wanted == nullptr || wanted[r.hit.primID] != 0);
-      hit_bits |= uint64_t{keep} << slot;
+    const uint64_t active = active_;
+    if (active != 0) {
+      const unsigned packets = static_cast<unsigned>((63 - std::countl_zero(active)) / kLanes + 1);
+      rtcIntersectNM(mesh_.scene(), &context_, reinterpret_cast<RTCRayHitN*>(packets_), kLanes,
+                     packets, sizeof(RTCRayHit16));
+      *rays += static_cast<uint64_t>(std::popcount(active));
     }
+    // A sample without a ray has an inactive lane, whose geomID Fill set to invalid and Embree
+    // leaves alone: it reads as a miss.
+    uint64_t hit_bits = 0;
+    for (int y = 0; y < height_; ++y) {
+      RayHit* out = tile_out + y * cols_;
+      hit_bits |= width_ == kTile ? ReadRow<kTile>(y, kTile, wanted, out)
+                                  : ReadRow<0>(y, width_, wanted, out);
+    }
+    active_ = 0;
     return hit_bits;
   }
 
  private:
+  static constexpr int kPackets = kTile * kTile / kLanes;
+
+  // Every lane of the tile gets its direction and is made active (tfar = inf) or inactive
+  // (tfar = -inf < tnear) with an invalid geomID, with no branch per sample. The lanes outside a
+  // clipped tile are made inactive too, or a lane Embree cast for an earlier tile would be cast
+  // again.
   template <MeshRays::Kind K>
-  void FillAs(int ta, int tb, int ea, int eb, uint64_t wanted, RayHit* tile_out) {
-    unsigned n = n_;
-    for (int b = tb; b < eb; ++b) {
-      for (int a = ta; a < ea; ++a) {
-        const uint32_t slot = static_cast<uint32_t>((b - tb) * kTile + (a - ta));
-        const size_t index = static_cast<size_t>(b) * cols_ + a;
-        if (((wanted >> slot) & 1) != 0 && mesh_.Ray<K>(a, b, index, &stream_[n])) {
-          slot_[n++] = slot;
-        } else {
-          tile_out[(b - tb) * cols_ + (a - ta)] = RayHit{};
-        }
-      }
+  void FillAs(int ta, int tb, int ea, int eb, uint64_t wanted) {
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+    width_ = ea - ta;
+    height_ = eb - tb;
+    if (width_ < kTile || height_ < kTile) {
+      for (RTCRayHit16& p : packets_) std::fill(std::begin(p.ray.tfar), std::end(p.ray.tfar), -kInf);
     }
-    n_ = n;
+    uint64_t active = 0;
+    for (int y = 0; y < height_; ++y) {
+      active |= width_ == kTile ? FillRow<K, kTile>(ta, tb, y, kTile, wanted)
+                                : FillRow<K, 0>(ta, tb, y, width_, wanted);
+    }
+    active_ = active;
   }
 
- private:
+  // Row y of the tile, `width` samples (W if non-zero: a full row, whose loops the compiler
+  // unrolls and vectorizes); returns the row's active bits.
+  template <MeshRays::Kind K, int W>
+  uint64_t FillRow(int ta, int tb, int y, int width, uint64_t wanted) {
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+    const int w = W != 0 ? W : width;
+    const size_t index = static_cast<size_t>(tb + y) * cols_ + ta;
+    RTCRayHit16& p = packets_[y * kTile / kLanes];
+    const int j0 = y * kTile % kLanes;
+    uint64_t active = 0;
+    for (int x = 0; x < w; ++x) {
+      const int slot = y * kTile + x;
+      const bool ray = mesh_.Ray<K>(ta + x, tb + y, index + x, &p, j0 + x) && ((wanted >> slot) & 1);
+      p.ray.tfar[j0 + x] = ray ? kInf : -kInf;
+      p.hit.geomID[j0 + x] = RTC_INVALID_GEOMETRY_ID;
+      active |= uint64_t{ray} << slot;
+    }
+    return active;
+  }
+
+  template <int W>
+  uint64_t ReadRow(int y, int width, const uint8_t* wanted, RayHit* out) const {
+    const int w = W != 0 ? W : width;
+    const RTCRayHit16& p = packets_[y * kTile / kLanes];
+    const int j0 = y * kTile % kLanes;
+    uint64_t bits = 0;
+    for (int x = 0; x < w; ++x) {
+      const int j = j0 + x;
+      const bool hit = p.hit.geomID[j] != RTC_INVALID_GEOMETRY_ID;
+      out[x].prim = hit ? p.hit.primID[j] : kNoHit;
+      out[x].u = hit ? p.hit.u[j] : 0.0f;
+      out[x].v = hit ? p.hit.v[j] : 0.0f;
+      const bool keep = hit && (wanted == nullptr || wanted[p.hit.primID[j]] != 0);
+      bits |= uint64_t{keep} << (y * kTile + x);
+    }
+    return bits;
+  }
+
   const MeshRays& mesh_;
   size_t cols_;
   RTCIntersectContext context_;
-  alignas(64) RTCRayHit stream_[kTile * kTile];
-  uint32_t slot_[kTile * kTile];  // 32-bit: stores through a char type would alias every field
-  unsigned n_ = 0;
+  RTCRayHit16 packets_[kPackets];  // RTC_ALIGN(64)
+  uint64_t active_ = 0;            // the slots with a queued ray
+  int width_ = 0, height_ = 0;     // the queued tile's extent
 };
 
 // Calls row(*state, tb, eb, rays) for the rows of 8x8 tiles [tb, eb) of `rect` (from its corner;
@@ -474,7 +526,7 @@ CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGri
       [&](TileStream& stream, int tb, int eb, uint64_t* rays) {
         for (int ta = rect.a0; ta < rect.a1; ta += kTile) {
           RayHit* tile_out = out + grid.Index(ta, tb);
-          stream.Fill(ta, tb, std::min(ta + kTile, rect.a1), eb, ~uint64_t{0}, tile_out);
+          stream.Fill(ta, tb, std::min(ta + kTile, rect.a1), eb, ~uint64_t{0});
           stream.Cast(tile_out, rays);
         }
       })[0];
@@ -542,7 +594,7 @@ void PairCast::CastRows(int row0, int row1, Streams* s, RayHit* gt_rows, RayHit*
     for (int ta = gr.a0; ta < gr.a1; ta += kTile) {
       const int ea = std::min(ta + kTile, gr.a1);
       RayHit* gt_tile = at(gt_rows, ta, tb);
-      s->gt.Fill(ta, tb, ea, eb, ~uint64_t{0}, gt_tile);
+      s->gt.Fill(ta, tb, ea, eb, ~uint64_t{0});
       const uint64_t gt_hit = s->gt.Cast(gt_tile, &rays[0], m.gt_triangles_wanted);
       if (!s->pred) continue;
       // The prediction's rays only where the GT hit (SPEC 2.1 compares flows there only), in
@@ -553,7 +605,7 @@ void PairCast::CastRows(int row0, int row1, Streams* s, RayHit* gt_rows, RayHit*
       // Bits of the tile's samples, relative to (ta, tb), shifted to the clipped corner.
       const int shift = (pb0 - tb) * kTile + (pa0 - ta);
       RayHit* pred_tile = at(pred_rows, pa0, pb0);
-      s->pred->Fill(pa0, pb0, pa1, pb1, gt_hit >> shift, pred_tile);
+      s->pred->Fill(pa0, pb0, pa1, pb1, gt_hit >> shift);
       s->pred->Cast(pred_tile, &rays[1]);
     }
   }
