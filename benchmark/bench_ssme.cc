@@ -141,8 +141,8 @@ double PeakRssMiB() {
 // over rows of tiles, FTZ/DAZ) and the least other work any caller needs: a tile's rays are
 // written into the packets (direction, tfar, geomID; the other fields once) and the hits are not
 // read. Which samples get a predicted ray (those where the GT hit, in the prediction's rect:
-// every GT triangle is in a region here) is found before the clock starts. The rest of the engine's stage
-// is its own work: choosing the rays and storing the hits.
+// every GT triangle is in a region here) is found before the clock starts. The rest of the engine's
+// stage is its own work: choosing the rays and storing the hits.
 struct EmbreeAlone {
   uint64_t rays = 0;
   double seconds = 0;

@@ -426,7 +426,8 @@ class TileStream {
     width_ = ea - ta;
     height_ = eb - tb;
     if (width_ < kTile || height_ < kTile) {
-      for (RTCRayHit16& p : packets_) std::fill(std::begin(p.ray.tfar), std::end(p.ray.tfar), -kInf);
+      for (RTCRayHit16& p : packets_)
+        std::fill(std::begin(p.ray.tfar), std::end(p.ray.tfar), -kInf);
     }
     uint64_t active = 0;
     for (int y = 0; y < height_; ++y) {
@@ -448,7 +449,8 @@ class TileStream {
     uint64_t active = 0;
     for (int x = 0; x < w; ++x) {
       const int slot = y * kTile + x;
-      const bool ray = mesh_.Ray<K>(ta + x, tb + y, index + x, &p, j0 + x) && ((wanted >> slot) & 1);
+      const bool ray =
+          mesh_.Ray<K>(ta + x, tb + y, index + x, &p, j0 + x) && ((wanted >> slot) & 1);
       p.ray.tfar[j0 + x] = ray ? kInf : -kInf;
       p.hit.geomID[j0 + x] = RTC_INVALID_GEOMETRY_ID;
       active |= uint64_t{ray} << slot;
