@@ -149,9 +149,10 @@ struct CastStats {
 // space). Rays are cast only inside the projection of the mesh's bounds (pinhole: the box of the
 // vertices' (x/z, y/z) when every vertex has z > 0, which bounds the projection of every triangle;
 // otherwise the whole image; orthographic: the box of the vertices' (u, v)), widened by one pixel
-// so float rounding in Embree cannot lose a hit. 8x8 tiles of coherent ray streams
-// (rtcIntersect1M), OpenMP over tiles, FTZ/DAZ on. `hits` must have grid.Size() entries; entries
-// inside the returned rect are overwritten, others are left untouched.
+// so float rounding in Embree cannot lose a hit. 8x8 tiles, each one coherent ray stream of four
+// 16-ray SOA packets (rtcIntersectNM: Embree's stream API, like rtcIntersect1M, without its
+// AOS-to-SOA copies), OpenMP over tiles, FTZ/DAZ on. `hits` must have grid.Size() entries;
+// entries inside the returned rect are overwritten, others are left untouched.
 CastStats CastRays(const ViewScene& scene, const Camera& camera, const SampleGrid& grid,
                    RayTable* ray_table, int num_threads, std::vector<RayHit>* hits);
 
