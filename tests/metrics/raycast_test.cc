@@ -258,7 +258,16 @@ void ComparePairWithSeparateCasts(const Scene& gt_mesh, const Camera& gt_cam,
       }
     }
   }
-  CHECK(pair.pred.rays == gt_hit_in_pred_rect);  // undistorted or orthographic: no culled rays
+  // Undistorted or orthographic: every such sample gets a ray. Distorted: not those outside the
+  // prediction's normalized box, whose hits are then misses (checked above).
+  const bool distorted = std::holds_alternative<PinholeCamera>(pred_cam) &&
+                         !std::get<PinholeCamera>(pred_cam).distortion.IsZero();
+  if (distorted) {
+    CHECK(pair.pred.rays <= gt_hit_in_pred_rect);
+    CHECK(pair.pred.rays > 0);
+  } else {
+    CHECK(pair.pred.rays == gt_hit_in_pred_rect);
+  }
   CHECK(both > 20);
 
   // PairCast in bands of 5 rows from row 3 (not aligned with the 8x8 tiles), each into its own
@@ -312,6 +321,12 @@ TEST_CASE("the paired cast equals separate casts where the GT hit", "[raycast]")
   screen.vertices = {{30, 10, 3}, {95, 30, 4}, {40, 70, 2}, {0, 0, 1}, {20, 0, 1}, {0, 20, 1}};
   screen.triangles = {{0, 1, 2}, {3, 4, 5}};
   ComparePairWithSeparateCasts(TestScene(), cam, screen, OrthographicCamera{});
+  // Distorted cameras (ray directions from the undistortion table, with the box test), also with
+  // triangles that get no predicted ray.
+  PinholeCamera distorted = cam;
+  distorted.distortion.coeffs = {-0.25, 0.05, 0.002, -0.001, 0.01, 0, 0, 0};
+  ComparePairWithSeparateCasts(TestScene(), distorted, moved, distorted);
+  ComparePairWithSeparateCasts(TestScene(), distorted, moved, distorted, {1, 0, 1});
 }
 
 // A 21 x 21 vertex sheet in front of TestCamera, waving and drifting with frame f: every
