@@ -12,6 +12,8 @@
 #include <xmmintrin.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <array>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -327,6 +329,11 @@ int main(int argc, char** argv) {
   app.add_flag("--embree-only", embree_only,
                "after each run, time Embree alone on the run's rays (what limits the ray-cast "
                "stage)");
+  int repeat = 1;
+  app.add_option("--repeat", repeat,
+                 "run the thread counts this many times, in turn, then print each count's "
+                 "min / median / max (the VM's speed drifts by up to 30%)")
+      ->check(CLI::PositiveNumber);
   bool check_refit = false;
   app.add_flag("--check-refit", check_refit,
                "instead of timing: per frame, compare the hits of the refitted scenes the SSME "
@@ -365,65 +372,104 @@ int main(int argc, char** argv) {
       kWidth, kHeight, stride, gt_model.params.size(), gt_model.triangles.size(),
       pred_model.params.size(), pred_model.triangles.size(), frames, windows);
   SsmeSequenceResult first;
-  for (size_t run = 0; run < threads.size(); ++run) {
-    SsmeOptions options;
-    options.num_windows = windows;
-    options.stride = stride;
-    options.num_threads = threads[run];
-    const double cpu_start = CpuSeconds();
-    const auto start = std::chrono::steady_clock::now();
-    const SsmeSequenceResult result = ComputeSsme(input, options);
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const double cpu = CpuSeconds() - cpu_start;
-    fmt::print(
-        "threads {}: wall {:.3f} s, {:.1f} M rays ({:.1f} M rays/s), {:.3f} G "
-        "pixel-windows ({:.3f} G/s), peak RSS {:.1f} MiB\n",
-        threads[run], wall, result.rays_cast * 1e-6, result.rays_cast * 1e-6 / wall,
-        result.pixel_windows * 1e-9, result.pixel_windows * 1e-9 / wall, PeakRssMiB());
-    fmt::print("  cpu {:.3f} s: {:.1f} M rays per cpu-s, {:.3f} G pixel-windows per cpu-s\n", cpu,
-               result.rays_cast * 1e-6 / cpu, result.pixel_windows * 1e-9 / cpu);
-    fmt::print(
-        "  time: load {:.3f} s, scene build {:.3f} s, ray cast {:.3f} s, carry+compare "
-        "{:.3f} s\n",
-        result.timing.load, result.timing.build, result.timing.cast, result.timing.evaluate);
-    // The issue-3 throughput figures: each stage's work over that stage's wall time.
-    fmt::print("  stages: ray cast {:.1f} M rays/s, carry+compare {:.3f} G pixel-windows/s\n",
-               result.rays_cast * 1e-6 / result.timing.cast,
-               result.pixel_windows * 1e-9 / result.timing.evaluate);
-    if (!result.regions.empty()) {  // every vertex is in "face" (above)
-      fmt::print("  GT hits {:.1f} M, both hit {:.1f} M, of {:.1f} M rays\n",
-                 result.regions[0].gt_pixels * 1e-6, result.regions[0].both_pixels * 1e-6,
-                 result.rays_cast * 1e-6);
-    }
-    for (const auto& r : result.regions) {
-      fmt::print("  {:6s} ssme {} coverage {:.4f} ssme_1 {} ssme_30 {}\n", r.name,
-                 r.ssme ? fmt::format("{:.6f}", *r.ssme) : "null", r.coverage,
-                 r.ssme_h.front() ? fmt::format("{:.6f}", *r.ssme_h.front()) : "null",
-                 r.ssme_h.back() ? fmt::format("{:.6f}", *r.ssme_h.back()) : "null");
-    }
-    if (embree_only) {
-      // Right after the run (the VM's speed drifts over minutes); it needs less memory than the
-      // engine, so the peak RSS of later runs stays the engine's.
-      const std::optional<EmbreeAlone> alone =
-          CastWithEmbreeAlone(gt_model, pred_model, frames, stride, threads[run]);
-      if (!alone) return 1;
+  struct Figures {
+    std::vector<double> wall, cast, evaluate;  // s, M rays/s, G pixel-windows/s
+  };
+  std::vector<Figures> figures(threads.size());
+  for (int rep = 0; rep < repeat; ++rep) {
+    for (size_t run = 0; run < threads.size(); ++run) {
+      SsmeOptions options;
+      options.num_windows = windows;
+      options.stride = stride;
+      options.num_threads = threads[run];
+      const double cpu_start = CpuSeconds();
+      const auto start = std::chrono::steady_clock::now();
+      const SsmeSequenceResult result = ComputeSsme(input, options);
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double cpu = CpuSeconds() - cpu_start;
       fmt::print(
-          "  Embree alone on the same {:.1f} M rays: {:.3f} s, {:.1f} M rays/s (the ray-cast "
-          "stage ran at {:.0f}% of that rate)\n",
-          alone->rays * 1e-6, alone->seconds, alone->rays * 1e-6 / alone->seconds,
-          100 * alone->seconds / result.timing.cast);
-    }
-    if (run == 0) {
-      first = result;
-    } else {
-      bool same = first.regions.size() == result.regions.size();
-      for (size_t i = 0; same && i < result.regions.size(); ++i) {
-        same = first.regions[i].ssme_h == result.regions[i].ssme_h &&
-               first.regions[i].both_pixels == result.regions[i].both_pixels;
+          "threads {}: wall {:.3f} s, {:.1f} M rays ({:.1f} M rays/s), {:.3f} G "
+          "pixel-windows ({:.3f} G/s), peak RSS {:.1f} MiB\n",
+          threads[run], wall, result.rays_cast * 1e-6, result.rays_cast * 1e-6 / wall,
+          result.pixel_windows * 1e-9, result.pixel_windows * 1e-9 / wall, PeakRssMiB());
+      fmt::print("  cpu {:.3f} s: {:.1f} M rays per cpu-s, {:.3f} G pixel-windows per cpu-s\n", cpu,
+                 result.rays_cast * 1e-6 / cpu, result.pixel_windows * 1e-9 / cpu);
+      fmt::print(
+          "  time: load {:.3f} s, scene build {:.3f} s, ray cast {:.3f} s, carry+compare "
+          "{:.3f} s\n",
+          result.timing.load, result.timing.build, result.timing.cast, result.timing.evaluate);
+      // The issue-3 throughput figures: each stage's work over that stage's wall time.
+      fmt::print("  stages: ray cast {:.1f} M rays/s, carry+compare {:.3f} G pixel-windows/s\n",
+                 result.rays_cast * 1e-6 / result.timing.cast,
+                 result.pixel_windows * 1e-9 / result.timing.evaluate);
+      figures[run].wall.push_back(wall);
+      figures[run].cast.push_back(result.rays_cast * 1e-6 / result.timing.cast);
+      figures[run].evaluate.push_back(result.pixel_windows * 1e-9 / result.timing.evaluate);
+      if (!result.regions.empty()) {  // every vertex is in "face" (above)
+        fmt::print("  GT hits {:.1f} M, both hit {:.1f} M, of {:.1f} M rays\n",
+                   result.regions[0].gt_pixels * 1e-6, result.regions[0].both_pixels * 1e-6,
+                   result.rays_cast * 1e-6);
       }
-      fmt::print("  bit-identical to the first run: {}\n", same ? "yes" : "NO");
-      if (!same) return 1;
+      for (const auto& r : result.regions) {
+        fmt::print("  {:6s} ssme {} coverage {:.4f} ssme_1 {} ssme_30 {}\n", r.name,
+                   r.ssme ? fmt::format("{:.6f}", *r.ssme) : "null", r.coverage,
+                   r.ssme_h.front() ? fmt::format("{:.6f}", *r.ssme_h.front()) : "null",
+                   r.ssme_h.back() ? fmt::format("{:.6f}", *r.ssme_h.back()) : "null");
+      }
+      if (embree_only) {
+        // Right after the run (the VM's speed drifts over minutes); it needs less memory than the
+        // engine, so the peak RSS of later runs stays the engine's.
+        const std::optional<EmbreeAlone> alone =
+            CastWithEmbreeAlone(gt_model, pred_model, frames, stride, threads[run]);
+        if (!alone) return 1;
+        fmt::print(
+            "  Embree alone on the same {:.1f} M rays: {:.3f} s, {:.1f} M rays/s (the ray-cast "
+            "stage ran at {:.0f}% of that rate)\n",
+            alone->rays * 1e-6, alone->seconds, alone->rays * 1e-6 / alone->seconds,
+            100 * alone->seconds / result.timing.cast);
+      }
+      if (rep == 0 && run == 0) {
+        first = result;
+      } else {
+        bool same = first.regions.size() == result.regions.size();
+        for (size_t i = 0; same && i < result.regions.size(); ++i) {
+          same = first.regions[i].ssme_h == result.regions[i].ssme_h &&
+                 first.regions[i].both_pixels == result.regions[i].both_pixels;
+        }
+        fmt::print("  bit-identical to the first run: {}\n", same ? "yes" : "NO");
+        if (!same) return 1;
+      }
+    }
+  }
+  if (repeat > 1) {
+    auto spread = [](std::vector<double> x) {  // min / median / max
+      std::sort(x.begin(), x.end());
+      const size_t n = x.size();
+      const double median = n % 2 == 1 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
+      return std::array<double, 3>{x.front(), median, x.back()};
+    };
+    for (size_t run = 0; run < threads.size(); ++run) {
+      const Figures& f = figures[run];
+      const auto w = spread(f.wall), c = spread(f.cast), e = spread(f.evaluate);
+      fmt::print(
+          "threads {}, {} runs (min / median / max): wall {:.3f} / {:.3f} / {:.3f} s, ray cast "
+          "{:.1f} / {:.1f} / {:.1f} M rays/s, carry+compare {:.3f} / {:.3f} / {:.3f} G "
+          "pixel-windows/s\n",
+          threads[run], f.wall.size(), w[0], w[1], w[2], c[0], c[1], c[2], e[0], e[1], e[2]);
+      // Issue 3's targets are for this configuration: 2 threads, the whole sequence at full
+      // resolution.
+      if (threads[run] == 2 && frames == 150 && windows == 30 && stride == 1) {
+        auto count = [](const std::vector<double>& x, auto meets) {
+          return std::count_if(x.begin(), x.end(), meets);
+        };
+        fmt::print(
+            "  issue-3 targets met: wall <= 10 s in {} of {}, ray cast >= 100 M rays/s in {}, "
+            "carry+compare >= 1 G pixel-windows/s in {}\n",
+            count(f.wall, [](double x) { return x <= 10.0; }), f.wall.size(),
+            count(f.cast, [](double x) { return x >= 100.0; }),
+            count(f.evaluate, [](double x) { return x >= 1.0; }));
+      }
     }
   }
   return 0;
