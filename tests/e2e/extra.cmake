@@ -20,3 +20,4 @@ set_tests_properties(e2e_html_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOU
 
 add_test(NAME e2e_wait_policy
          COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/wait_policy.sh $<TARGET_FILE:ssme_eval>)
+set_tests_properties(e2e_wait_policy PROPERTIES SKIP_RETURN_CODE 77)

@@ -4,6 +4,13 @@
 # passive policy is GOMP_SPINCOUNT = '0' (the default spins 300000 times).
 set -euo pipefail
 exe=$1
+# Other OpenMP runtimes (LLVM's libomp under clang) print no settings for a run with no parallel
+# region, such as --help: nothing to read here (exit 77: skipped).
+libs=$(ldd "$exe")  # not piped into grep -q: its early exit would fail the pipe (pipefail)
+if [[ $libs != *libgomp* ]]; then
+  echo "skipped: $exe does not use libgomp"
+  exit 77
+fi
 spin() { grep -o "GOMP_SPINCOUNT = '[0-9]*'" | tail -n 1; }
 unset OMP_WAIT_POLICY
 got=$(OMP_DISPLAY_ENV=verbose "$exe" --help 2>&1 | spin)

@@ -156,7 +156,17 @@ TEST_CASE("mesh closest point equals brute force, with and without hints, in par
     const ClosestPoint got = index.Query(queries[i]);
     REQUIRE(got.distance == Approx(expected.distance).epsilon(1e-12).margin(1e-12));
     CHECK((got.point - expected.point).norm() < 1e-9);
-    CHECK(got.triangle == expected.triangle);
+    // The index computes each triangle's distance with quantities prepared at construction, the
+    // brute force with ClosestPointOnTriangle: the two may round a tie between triangles (a
+    // query nearest to a shared edge or vertex) differently in the last bit, and then pick
+    // different tied triangles (seen with clang 14). Any other triangle is a wrong answer.
+    if (got.triangle != expected.triangle) {
+      const Triangle& g = t[got.triangle];
+      const double tie =
+          (queries[i] - ClosestPointOnTriangle(queries[i], v[g[0]], v[g[1]], v[g[2]]).point).norm();
+      INFO("query " << i << ": triangle " << got.triangle << " instead of " << expected.triangle);
+      CHECK(tie == Approx(expected.distance).epsilon(1e-12).margin(1e-12));
+    }
     const Triangle& tri = t[got.triangle];
     CHECK((got.bary[0] * v[tri[0]] + got.bary[1] * v[tri[1]] + got.bary[2] * v[tri[2]] - got.point)
               .norm() < 1e-9);
