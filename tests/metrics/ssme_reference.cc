@@ -3,11 +3,13 @@
 // hand, and EPE_{t:t+h,r}, SSME_{h,r}, SSME-bar_r and coverage accumulated as SPEC 2.3-2.9 word
 // them, with a missing predicted frame, overlapping regions, triangles whose vertices are in
 // different regions, a prediction on another triangulation under its own camera (perspective with
-// another pose, or orthographic), and windows that run past the end of the sequence. The engine
+// another pose, distorted, or orthographic), a distorted GT camera, and windows that run past the
+// end of the sequence. The engine
 // (Embree in float, fused kernels, refitted scenes, per-block reductions) must agree up to the
 // float rounding of Embree's hits.
 
 #include <Eigen/Geometry>
+#include <array>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <optional>
@@ -86,11 +88,38 @@ Eigen::Vector3d View(const Camera& camera, const Eigen::Vector3d& x) {
   return o.A * x + o.b;
 }
 
+// OpenCV's distortion model on the normalized image plane, coefficients (k1, k2, p1, p2, k3, k4,
+// k5, k6).
+Eigen::Vector2d Distort(const std::array<double, 8>& c, const Eigen::Vector2d& n) {
+  const double x = n.x(), y = n.y(), r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+  const double radial =
+      (1 + c[0] * r2 + c[1] * r4 + c[4] * r6) / (1 + c[5] * r2 + c[6] * r4 + c[7] * r6);
+  return {x * radial + 2 * c[2] * x * y + c[3] * (r2 + 2 * x * x),
+          y * radial + c[2] * (r2 + 2 * y * y) + 2 * c[3] * x * y};
+}
+
+// Its inverse by OpenCV's fixed-point iteration (cv::undistortPoints), run to convergence; the
+// scenes' distortion is mild, where it converges from the distorted point.
+Eigen::Vector2d Undistort(const std::array<double, 8>& c, const Eigen::Vector2d& d) {
+  Eigen::Vector2d n = d;
+  for (int i = 0; i < 200; ++i) {
+    const double x = n.x(), y = n.y(), r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+    const double radial =
+        (1 + c[0] * r2 + c[1] * r4 + c[4] * r6) / (1 + c[5] * r2 + c[6] * r4 + c[7] * r6);
+    const double dx = 2 * c[2] * x * y + c[3] * (r2 + 2 * x * x);
+    const double dy = c[2] * (r2 + 2 * y * y) + 2 * c[3] * x * y;
+    n = Eigen::Vector2d((d.x() - dx) / radial, (d.y() - dy) / radial);
+  }
+  REQUIRE((Distort(c, n) - d).norm() < 1e-13);
+  return n;
+}
+
 // proj_C of a view-space point; none behind a pinhole camera (z <= 0).
 std::optional<Eigen::Vector2d> Pixel(const Camera& camera, const Eigen::Vector3d& v) {
   if (const auto* p = std::get_if<PinholeCamera>(&camera)) {
     if (v.z() <= 0) return std::nullopt;
-    return Eigen::Vector2d(p->fx * v.x() / v.z() + p->cx, p->fy * v.y() / v.z() + p->cy);
+    const Eigen::Vector2d d = Distort(p->distortion.coeffs, Eigen::Vector2d(v.x(), v.y()) / v.z());
+    return Eigen::Vector2d(p->fx * d.x() + p->cx, p->fy * d.y() + p->cy);
   }
   return Eigen::Vector2d(v.x(), v.y());
 }
@@ -107,7 +136,10 @@ std::optional<RefHit> Cast(const Camera& camera, const std::vector<Eigen::Vector
   Eigen::Vector3d origin(0, 0, 0), dir(0, 0, 1);
   bool ortho = true;
   if (const auto* p = std::get_if<PinholeCamera>(&camera)) {
-    dir = Eigen::Vector3d((u - p->cx) / p->fx, (v - p->cy) / p->fy, 1);
+    // Through the undistorted pixel (SPEC 2.1).
+    const Eigen::Vector2d n =
+        Undistort(p->distortion.coeffs, Eigen::Vector2d((u - p->cx) / p->fx, (v - p->cy) / p->fy));
+    dir = Eigen::Vector3d(n.x(), n.y(), 1);
     ortho = false;
   } else {
     origin = Eigen::Vector3d(u, v, 0);
@@ -352,6 +384,24 @@ TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: perspective predictio
   const std::vector<uint32_t> masks = Masks(gs);
   Compare(gt, pred, masks, 1, 2);
   Compare(gt, pred, masks, 2, 1);
+}
+
+TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: distorted cameras", "[ssme]") {
+  const Surface gs = MakeSurface(11, 9, -1.2, 1.2, -1.0, 1.0, false);
+  const Surface ps = MakeSurface(9, 8, -1.1, 1.15, -0.95, 1.0, true);
+  PinholeCamera gc = GtCamera();
+  gc.fx = gc.fy = 52;  // the surface reaches the corners, where the distortion is largest
+  gc.distortion.coeffs = {-0.12, 0.03, 0.002, -0.001, -0.004, 0, 0, 0};
+  PinholeCamera pc = gc;
+  pc.distortion.coeffs = {0.05, -0.01, -0.001, 0.0015, 0, 0.01, 0, 0};
+  pc.cam_from_world.translation.z() += 0.05;
+  const std::vector<Camera> gt_cameras(kFrames, gc);
+  const std::vector<Camera> pred_cameras(kFrames, pc);
+  const auto gt = MakeSource(gs, 1.0, gt_cameras, Eigen::Matrix3d::Identity(), false);
+  const auto pred = MakeSource(ps, 1.3, pred_cameras, Eigen::Matrix3d::Identity(), true);
+  const std::vector<uint32_t> masks = Masks(gs);
+  Compare(gt, pred, masks, 1, 2);
+  Compare(gt, pred, masks, 2, 2);
 }
 
 TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: orthographic prediction", "[ssme]") {
