@@ -400,12 +400,13 @@ int main(int argc, char** argv) {
           "{:.3f} s\n",
           result.timing.load, result.timing.build, result.timing.cast, result.timing.evaluate);
       // The issue-3 throughput figures: each stage's work over that stage's wall time.
+      const double cast_rate = result.rays_cast * 1e-6 / result.timing.cast;
+      const double evaluate_rate = result.pixel_windows * 1e-9 / result.timing.evaluate;
       fmt::print("  stages: ray cast {:.1f} M rays/s, carry+compare {:.3f} G pixel-windows/s\n",
-                 result.rays_cast * 1e-6 / result.timing.cast,
-                 result.pixel_windows * 1e-9 / result.timing.evaluate);
+                 cast_rate, evaluate_rate);
       figures[run].wall.push_back(wall);
-      figures[run].cast.push_back(result.rays_cast * 1e-6 / result.timing.cast);
-      figures[run].evaluate.push_back(result.pixel_windows * 1e-9 / result.timing.evaluate);
+      figures[run].cast.push_back(cast_rate);
+      figures[run].evaluate.push_back(evaluate_rate);
       if (!result.regions.empty()) {  // every vertex is in "face" (above)
         fmt::print("  GT hits {:.1f} M, both hit {:.1f} M, of {:.1f} M rays\n",
                    result.regions[0].gt_pixels * 1e-6, result.regions[0].both_pixels * 1e-6,

@@ -636,6 +636,12 @@ void ProcessBlock(const FrameWork& w, int block, const RayHit* gt_rows, const Ra
   // Coverage counts of the current mask slot, kept out of memory until the slot changes: an
   // increment of s->mask_gt[last_mask] per pixel is a store-to-load chain through one address.
   uint64_t gt_here = 0, both_here = 0;
+  auto add_coverage = [&]() SSME_ALWAYS_INLINE_LAMBDA {
+    if (last_mask < 0) return;
+    s->mask_gt[last_mask] += gt_here;
+    s->mask_both[last_mask] += both_here;
+    gt_here = both_here = 0;
+  };
   // The fused pass needs one camera kind per mesh over the window and no per-pixel outputs.
   const bool fused =
       w.map == nullptr && w.gt_kind != ProjKind::kMixed && w.pred_kind != ProjKind::kMixed;
@@ -681,11 +687,7 @@ void ProcessBlock(const FrameWork& w, int block, const RayHit* gt_rows, const Ra
       // slot and spread to the regions once per block: counting per region bit here cost ~8% of
       // the stage (a branchy bit loop per pixel).
       if (last_mask < 0 || s->masks[last_mask] != mask) {
-        if (last_mask >= 0) {
-          s->mask_gt[last_mask] += gt_here;
-          s->mask_both[last_mask] += both_here;
-        }
-        gt_here = both_here = 0;
+        add_coverage();
         last_mask = -1;
         for (size_t i = 0; i < s->masks.size(); ++i) {
           if (s->masks[i] == mask) last_mask = static_cast<int>(i);
@@ -754,10 +756,7 @@ void ProcessBlock(const FrameWork& w, int block, const RayHit* gt_rows, const Ra
     }
   }
   flush();
-  if (last_mask >= 0) {
-    s->mask_gt[last_mask] += gt_here;
-    s->mask_both[last_mask] += both_here;
-  }
+  add_coverage();
   for (size_t i = 0; i < s->masks.size(); ++i) {
     for (uint32_t m = s->masks[i]; m != 0; m &= m - 1) {
       part->gt[std::countr_zero(m)] += s->mask_gt[i];

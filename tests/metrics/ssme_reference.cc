@@ -12,7 +12,9 @@
 #include <array>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <initializer_list>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "metrics/ssme.h"
@@ -361,11 +363,23 @@ void Compare(const InMemoryFrameSource& gt, const InMemoryFrameSource& pred,
   CHECK(compared > 40);
 }
 
+// The GT surface (motion k = 1) under `gt_camera` against the prediction `ps` (motion k, per-frame
+// cameras, its own world frame, frame kMissing left out), once per (stride, threads).
+void CompareWithGt(const Camera& gt_camera, const Surface& ps, double k,
+                   const std::vector<Camera>& pred_cameras,
+                   const Eigen::Matrix3d& pred_world_from_local,
+                   std::initializer_list<std::pair<int, int>> runs) {
+  const Surface gs = MakeSurface(11, 9, -1.2, 1.2, -1.0, 1.0, false);
+  const auto gt = MakeSource(gs, 1.0, std::vector<Camera>(kFrames, gt_camera),
+                             Eigen::Matrix3d::Identity(), false);
+  const auto pred = MakeSource(ps, k, pred_cameras, pred_world_from_local, true);
+  const std::vector<uint32_t> masks = Masks(gs);
+  for (const auto& [stride, threads] : runs) Compare(gt, pred, masks, stride, threads);
+}
+
 TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: perspective prediction, own pose",
           "[ssme]") {
-  const Surface gs = MakeSurface(11, 9, -1.2, 1.2, -1.0, 1.0, false);
   const Surface ps = MakeSurface(9, 7, -1.0, 1.1, -0.9, 0.9, true);
-  const std::vector<Camera> gt_cameras(kFrames, GtCamera());
   // The prediction's own world frame and camera: the same view of the surface, other numbers.
   const Eigen::Matrix3d world_from_local =
       Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()).toRotationMatrix();
@@ -379,15 +393,10 @@ TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: perspective predictio
     c.cam_from_world.translation.x() += 0.01 * t;
     pred_cameras.push_back(c);
   }
-  const auto gt = MakeSource(gs, 1.0, gt_cameras, Eigen::Matrix3d::Identity(), false);
-  const auto pred = MakeSource(ps, 1.6, pred_cameras, world_from_local, true);
-  const std::vector<uint32_t> masks = Masks(gs);
-  Compare(gt, pred, masks, 1, 2);
-  Compare(gt, pred, masks, 2, 1);
+  CompareWithGt(GtCamera(), ps, 1.6, pred_cameras, world_from_local, {{1, 2}, {2, 1}});
 }
 
 TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: distorted cameras", "[ssme]") {
-  const Surface gs = MakeSurface(11, 9, -1.2, 1.2, -1.0, 1.0, false);
   const Surface ps = MakeSurface(9, 8, -1.1, 1.15, -0.95, 1.0, true);
   PinholeCamera gc = GtCamera();
   gc.fx = gc.fy = 52;  // the surface reaches the corners, where the distortion is largest
@@ -395,29 +404,18 @@ TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: distorted cameras", "
   PinholeCamera pc = gc;
   pc.distortion.coeffs = {0.05, -0.01, -0.001, 0.0015, 0, 0.01, 0, 0};
   pc.cam_from_world.translation.z() += 0.05;
-  const std::vector<Camera> gt_cameras(kFrames, gc);
-  const std::vector<Camera> pred_cameras(kFrames, pc);
-  const auto gt = MakeSource(gs, 1.0, gt_cameras, Eigen::Matrix3d::Identity(), false);
-  const auto pred = MakeSource(ps, 1.3, pred_cameras, Eigen::Matrix3d::Identity(), true);
-  const std::vector<uint32_t> masks = Masks(gs);
-  Compare(gt, pred, masks, 1, 2);
-  Compare(gt, pred, masks, 2, 2);
+  CompareWithGt(gc, ps, 1.3, std::vector<Camera>(kFrames, pc), Eigen::Matrix3d::Identity(),
+                {{1, 2}, {2, 2}});
 }
 
 TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: orthographic prediction", "[ssme]") {
-  const Surface gs = MakeSurface(11, 9, -1.2, 1.2, -1.0, 1.0, false);
   const Surface ps = MakeSurface(10, 8, -1.1, 1.0, -0.95, 0.9, true);
-  const std::vector<Camera> gt_cameras(kFrames, GtCamera());
   // Screen-space vertices: (u, v, depth) = A X + b, about 13 pixels per world unit.
   OrthographicCamera oc;
   oc.A = 13.0 * Eigen::AngleAxisd(0.08, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   oc.b = Eigen::Vector3d(23.0, 19.8, 5);
-  const std::vector<Camera> pred_cameras(kFrames, oc);
-  const auto gt = MakeSource(gs, 1.0, gt_cameras, Eigen::Matrix3d::Identity(), false);
-  const auto pred = MakeSource(ps, 0.7, pred_cameras, Eigen::Matrix3d::Identity(), true);
-  const std::vector<uint32_t> masks = Masks(gs);
-  Compare(gt, pred, masks, 1, 2);
-  Compare(gt, pred, masks, 3, 2);
+  CompareWithGt(GtCamera(), ps, 0.7, std::vector<Camera>(kFrames, oc), Eigen::Matrix3d::Identity(),
+                {{1, 2}, {3, 2}});
 }
 
 }  // namespace
