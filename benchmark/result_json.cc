@@ -306,6 +306,10 @@ ordered_json ConfigToJson(const EvalConfig& config) {
   json["cd_every"] = config.cd_every;
   json["strict"] = config.strict;
   json["heatmap_frames"] = config.heatmap_frames;
+  // null: each map's own scale (results written before the option existed have no field).
+  json["heatmap_max"] = config.heatmap_max > 0
+                            ? ordered_json(FiniteNumber(config.heatmap_max, "heatmap_max"))
+                            : ordered_json(nullptr);
   json["tool"] = "ssme_eval";
   json["tool_version"] = config.tool_version;
   return json;
@@ -325,6 +329,12 @@ EvalConfig ConfigFromJson(const ordered_json& json, const std::string& where) {
       throw InputError(fmt::format("{}.heatmap_frames[{}]: expected an integer", where, i));
     }
     config.heatmap_frames.push_back(frames[i].get<int>());
+  }
+  if (json.contains("heatmap_max") && !json["heatmap_max"].is_null()) {
+    config.heatmap_max = GetNumber(json, "heatmap_max", where);
+    if (!(config.heatmap_max > 0)) {
+      throw InputError(fmt::format("{}.heatmap_max: expected a number > 0 or null", where));
+    }
   }
   config.tool_version = GetString(json, "tool_version", where);
   return config;

@@ -84,6 +84,9 @@ struct EvalConfig {
   int cd_every = 1;                         // CD on every k-th frame; 0 disables CD
   bool strict = false;
   std::vector<int> heatmap_frames;
+  // Top of every error map's colour scale, pixels (--heatmap-max); 0: each map's own largest
+  // value. Changes the PNGs, not a number, but it is part of the run like --heatmaps.
+  double heatmap_max = 0;
   std::string tool_version;
 };
 

@@ -4,9 +4,9 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
 #include <set>
 
 #include "benchmark/aggregate.h"
@@ -70,6 +70,10 @@ void CheckConfig(const EvalConfig& config) {
   if (config.cd_every < 0) throw UsageError("--cd-every must be 0 (no CD) or at least 1");
   for (int frame : config.heatmap_frames) {
     if (frame < 0) throw UsageError("--heatmaps frame indices must be >= 0");
+  }
+  // 0 is "not given" (EvalConfig); the CLI refuses an explicit 0 before it gets here.
+  if (!(config.heatmap_max >= 0) || !std::isfinite(config.heatmap_max)) {
+    throw UsageError("--heatmap-max must be a finite number of pixels > 0");
   }
   ParseAlignment(config.cd_alignment);
 }
@@ -416,15 +420,10 @@ SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int th
     ErrorMapImage image;
     image.frame_index = map.frame;
     image.frame = sequence.spec.frames.at(map.frame);
-    double vmax = 0;
-    for (float v : map.mean_epe) {
-      if (std::isfinite(v)) vmax = std::max(vmax, static_cast<double>(v));
-    }
-    if (vmax <= 0) vmax = 1;
-    std::vector<uchar> png;
-    if (!cv::imencode(".png", ColorizeErrorMap(map, vmax), png)) {
-      throw std::runtime_error("PNG encoding of an error map failed");
-    }
+    // One fixed scale makes the maps of different methods comparable (the paper's Fig. 5);
+    // without it each map spans its own range.
+    const double vmax = config.heatmap_max > 0 ? config.heatmap_max : OwnErrorMapScale(map);
+    const std::vector<uint8_t> png = EncodeErrorMapPng(map, vmax);
     image.png.assign(png.begin(), png.end());
     image.vmax = vmax;
     image.file = fmt::format("error_maps/{}/{}_{}.png", method.id, sequence.spec.id, image.frame);

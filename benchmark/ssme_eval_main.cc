@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <iostream>
 #include <sstream>
 
@@ -83,6 +84,11 @@ int Main(int argc, char** argv) {
   app.add_flag("--strict", options.config.strict, "missing predicted frames are an error (exit 3)");
   app.add_option("--heatmaps", heatmaps,
                  "comma-separated frame indices t for error-map images (e.g. 0,50)");
+  double heatmap_max = 0;
+  CLI::Option* heatmap_max_option =
+      app.add_option("--heatmap-max", heatmap_max,
+                     "top of every error map's colour scale in pixels, so that the maps of "
+                     "different methods compare (default: each map's largest value)");
   app.add_flag("--quiet", options.quiet, "no progress or summary on stderr");
 
   CLI::App* merge = app.add_subcommand("merge", "combine the outputs of --shard runs");
@@ -126,6 +132,13 @@ int Main(int argc, char** argv) {
   if (options.pred_dir.empty()) throw UsageError("--pred DIR is required (see --help)");
   ParseShard(shard, &options.shard_index, &options.shard_count);
   if (!heatmaps.empty()) options.config.heatmap_frames = ParseFrameList(heatmaps);
+  if (heatmap_max_option->count() > 0) {
+    if (!(heatmap_max > 0) || !std::isfinite(heatmap_max)) {
+      throw UsageError(
+          fmt::format("--heatmap-max must be a finite number of pixels > 0, not {}", heatmap_max));
+    }
+    options.config.heatmap_max = heatmap_max;
+  }
 
   const RunPlan plan = PlanRun(options);
   if (!options.quiet) PrintPlan(plan, std::cerr);

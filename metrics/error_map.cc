@@ -80,18 +80,28 @@ std::vector<uint8_t> ColorizeErrorMap(const ErrorMap& map, double vmax) {
   return std::vector<uint8_t>(image.data, image.data + image.total() * image.elemSize());
 }
 
+std::vector<uint8_t> EncodeErrorMapPng(const ErrorMap& map, double vmax) {
+  // The cv::Mat, not ColorizeErrorMap's bytes: a byte vector would encode as a 1-row grey image.
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", ColorizeErrorMapImage(map, vmax), png)) {
+    throw std::runtime_error("PNG encoding of an error map failed");
+  }
+  return std::vector<uint8_t>(png.begin(), png.end());
+}
+
+double OwnErrorMapScale(const ErrorMap& map) {
+  double vmax = 0;
+  for (float v : map.mean_epe) {
+    if (std::isfinite(v)) vmax = std::max<double>(vmax, v);
+  }
+  return vmax > 0 ? vmax : 1;
+}
+
 ErrorMapFiles WriteErrorMap(const ErrorMap& map, const std::string& path_prefix,
                             const ErrorMapWriteOptions& options) {
   CheckSize(map);
   ErrorMapFiles files;
-  double vmax = options.vmax;
-  if (!(vmax > 0)) {
-    vmax = 0;
-    for (float v : map.mean_epe) {
-      if (std::isfinite(v)) vmax = std::max<double>(vmax, v);
-    }
-    if (!(vmax > 0)) vmax = 1;
-  }
+  const double vmax = options.vmax > 0 ? options.vmax : OwnErrorMapScale(map);
   files.vmax = vmax;
   files.tiff = path_prefix + ".tiff";
   files.png = path_prefix + ".png";

@@ -34,6 +34,12 @@ struct ErrorMapFiles {
 // bytes (OpenCV order); NaN -> black.
 std::vector<uint8_t> ColorizeErrorMap(const ErrorMap& map, double vmax);
 
+// The same image as an encoded PNG file (width x height, 3 channels), e.g. for embedding.
+std::vector<uint8_t> EncodeErrorMapPng(const ErrorMap& map, double vmax);
+
+// The top of a map's own colour scale: its largest finite value, 1 if it has none above 0.
+double OwnErrorMapScale(const ErrorMap& map);
+
 // Writes the files above; throws std::runtime_error when a file cannot be written.
 ErrorMapFiles WriteErrorMap(const ErrorMap& map, const std::string& path_prefix,
                             const ErrorMapWriteOptions& options = {});

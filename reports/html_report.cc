@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 
 #include "benchmark/result_json.h"
 #include "reports/tables.h"
@@ -326,13 +327,30 @@ std::string AdapterWarnings(const Leaderboard& board) {
 
 std::string ErrorMaps(const Leaderboard& board) {
   std::string out;
+  // Maps of one sequence and frame on different scales look alike when they are not: say so.
+  std::map<std::pair<std::string, int>, std::set<double>> scales;
+  for (const LeaderboardRow& row : board.rows) {
+    for (const SequenceResult& sequence : row.entry->sequences) {
+      for (const ErrorMapImage& map : sequence.error_maps) {
+        scales[{sequence.id, map.frame_index}].insert(map.vmax);
+      }
+    }
+  }
+  if (std::any_of(scales.begin(), scales.end(),
+                  [](const auto& frame) { return frame.second.size() > 1; })) {
+    out =
+        "<p>These maps do not share one colour scale (see the captions), so equal colours are "
+        "not equal errors: run ssme_eval with --heatmap-max PX for one scale.</p>\n";
+  }
   for (const LeaderboardRow& row : board.rows) {
     for (const SequenceResult& sequence : row.entry->sequences) {
       for (const ErrorMapImage& map : sequence.error_maps) {
         const std::string caption = fmt::format(
-            "{} — {} — frame {} (t = {}); colour scale 0 to {} px (TURBO), black: not "
+            "{} — {} — frame {} (t = {}); colour scale 0 to {} px (TURBO, {}), black: not "
             "in the valid set",
-            Label(*row.entry), sequence.id, map.frame, map.frame_index, Num(map.vmax));
+            Label(*row.entry), sequence.id, map.frame, map.frame_index, Num(map.vmax),
+            row.entry->config.heatmap_max > 0 ? "--heatmap-max, larger errors saturate"
+                                              : "the map's largest value");
         if (map.png.empty()) {
           out += "<figure class=\"map\"><p>(image not available: " + HtmlEscape(map.file) +
                  ")</p><figcaption>" + HtmlEscape(caption) + "</figcaption></figure>\n";

@@ -11,12 +11,14 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <set>
 
 #include "adapters/ground_truth.h"
 #include "adapters/prediction.h"
 #include "benchmark/atomic_write.h"
 #include "metrics/chamfer.h"
+#include "metrics/error_map.h"
 #include "metrics/ssme.h"
 
 namespace fs = std::filesystem;
@@ -217,6 +219,70 @@ TEST_CASE("Plane tree: analytic SSME through the CLI, results and leaderboard sc
   CHECK(ReadWholeFile((out / "report.html").string()).find("Double speed") != std::string::npos);
 }
 
+// The colours of a map's PNG, BGR packed in an int, with their pixel counts (black excluded).
+std::map<int, int> MapColours(const fs::path& png) {
+  // IMREAD_UNCHANGED: a grey PNG must not pass as a colour one.
+  const cv::Mat image = cv::imread(png.string(), cv::IMREAD_UNCHANGED);
+  REQUIRE(image.cols == 64);  // the plane tree's image, one sample per pixel
+  REQUIRE(image.rows == 48);
+  REQUIRE(image.type() == CV_8UC3);
+  std::map<int, int> colours;
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      const cv::Vec3b c = image.at<cv::Vec3b>(y, x);
+      const int packed = c[0] << 16 | c[1] << 8 | c[2];
+      if (packed != 0) ++colours[packed];
+    }
+  }
+  return colours;
+}
+
+// The colour ColorizeErrorMap gives `value` on the scale [0, vmax].
+int ExpectedColour(double value, double vmax) {
+  ErrorMap one;
+  one.width = one.height = 1;
+  one.mean_epe = {static_cast<float>(value)};
+  one.windows = {1};
+  const std::vector<uint8_t> bgr = ColorizeErrorMap(one, vmax);
+  return bgr[0] << 16 | bgr[1] << 8 | bgr[2];
+}
+
+TEST_CASE("Error maps: --heatmap-max puts every map on one colour scale") {
+  // Frame 0 of "double": every pixel's mean |f - f'| over h = 1..3 is 0.2 px (0.1 h).
+  const fs::path root = MakePlaneTree("scale");
+  const std::string args = fmt::format("--gt {} --pred {} --windows 3 --cd-every 0 --heatmaps 0",
+                                       (root / "gt").string(), (root / "pred").string());
+  const fs::path own = root / "own", fixed = root / "fixed";
+  REQUIRE(Run(args + " --out " + own.string()).code == 0);
+  REQUIRE(Run(args + " --out " + fixed.string() + " --heatmap-max 0.8").code == 0);
+
+  const json own_result = ReadJson(own / "results" / "double.json");
+  const json fixed_result = ReadJson(fixed / "results" / "double.json");
+  CHECK(own_result["config"]["heatmap_max"].is_null());
+  CHECK(fixed_result["config"]["heatmap_max"] == 0.8);
+  const json& own_map = own_result["sequences"][0]["error_maps"][0];
+  const json& fixed_map = fixed_result["sequences"][0]["error_maps"][0];
+  CHECK(own_map["vmax"].get<double>() == Approx(0.2).epsilon(1e-6));
+  CHECK(fixed_map["vmax"] == 0.8);
+  // Exact (zero error) on the fixed scale: level 0, not the own scale's fallback range.
+  CHECK(ReadJson(fixed / "results" / "exact.json")["sequences"][0]["error_maps"][0]["vmax"] == 0.8);
+
+  // Every valid pixel: the top of the scale on its own range, level round(255 * 0.2 / 0.8) = 64
+  // on the fixed one.
+  const std::map<int, int> own_colours = MapColours(own / own_map["file"].get<std::string>());
+  const std::map<int, int> fixed_colours = MapColours(fixed / fixed_map["file"].get<std::string>());
+  REQUIRE(own_colours.size() == 1);
+  REQUIRE(fixed_colours.size() == 1);
+  CHECK(own_colours.begin()->first == ExpectedColour(1, 1));
+  CHECK(fixed_colours.begin()->first == ExpectedColour(64.0 / 255.0, 1));
+  CHECK(fixed_colours.begin()->first == ExpectedColour(0.2, 0.8));
+  CHECK(own_colours.begin()->second == fixed_colours.begin()->second);
+  CHECK(own_colours.begin()->second > 500);
+
+  // The numbers do not change with the scale.
+  CHECK(own_result["summary"] == fixed_result["summary"]);
+}
+
 TEST_CASE("Exit codes for bad input (SPEC 6)") {
   const fs::path root = MakePlaneTree("bad");
   const std::string gt = (root / "gt").string(), pred = (root / "pred").string();
@@ -228,6 +294,12 @@ TEST_CASE("Exit codes for bad input (SPEC 6)") {
   CHECK(Run(fmt::format("--gt {} --pred {} --out {} --cd-alignment affine", gt, pred, out)).code ==
         2);
   CHECK(Run(fmt::format("--gt {} --pred {} --out {} --heatmaps 1,x", gt, pred, out)).code == 2);
+  for (const char* bad : {"0", "-1", "nan", "inf", "abc"}) {
+    INFO(bad);
+    CHECK(Run(fmt::format("--gt {} --pred {} --out {} --heatmaps 0 --heatmap-max {}", gt, pred, out,
+                          bad))
+              .code == 2);
+  }
   CHECK(Run("--help").code == 0);
   CHECK(Run(fmt::format("--gt {}/nowhere --pred {} --out {}", gt, pred, out)).code == 3);
   CHECK(Run("merge " + (root / "nothing").string() + " --out " + out).code == 3);
@@ -255,8 +327,8 @@ TEST_CASE("Exit codes for bad input (SPEC 6)") {
   fs::remove_all(root / "pred" / "double_copy");
   // The same name in the other category is one method evaluated both ways (Table 2's two blocks).
   AddPlaneMethod(root / "pred", "double_single", "Double speed", 0.4, "single-image");
-  const RunResult both = Run(fmt::format("--gt {} --pred {} --out {}_both --windows 2 --quiet", gt,
-                                         pred, out));
+  const RunResult both =
+      Run(fmt::format("--gt {} --pred {} --out {}_both --windows 2 --quiet", gt, pred, out));
   CHECK(both.code == 0);
   std::ifstream table_file(fs::path(out + "_both") / "leaderboard.md");
   const std::string table((std::istreambuf_iterator<char>(table_file)),

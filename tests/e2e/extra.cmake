@@ -6,7 +6,7 @@ add_test(NAME e2e_generate_tiny
 set_tests_properties(e2e_generate_tiny PROPERTIES FIXTURES_SETUP e2e_tiny_data)
 
 ssme_add_test(e2e_cli_test SOURCES ${CMAKE_CURRENT_LIST_DIR}/cli_test.cc
-              DEPS ssme_reports ssme_synthetic)
+              DEPS ssme_reports ssme_synthetic opencv::imgcodecs)
 add_dependencies(e2e_cli_test ssme_eval ssme_synth)
 target_compile_definitions(e2e_cli_test PRIVATE SSME_EVAL_EXE="$<TARGET_FILE:ssme_eval>"
                                                 SSME_E2E_DATA="${SSME_E2E_DATA}")

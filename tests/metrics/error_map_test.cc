@@ -2,10 +2,12 @@
 
 #include "metrics/error_map.h"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -107,7 +109,31 @@ TEST_CASE("error map values and files", "[error_map]") {
   // Automatic range: the largest finite value.
   const ErrorMapFiles autofiles = WriteErrorMap(map, (dir / "auto").string());
   CHECK(autofiles.vmax == Approx(0.5).margin(1e-5));
+  CHECK(OwnErrorMapScale(map) == autofiles.vmax);
+
+  // The encoded PNG (what ssme_eval embeds) decodes to the written file's image: W x H, 3
+  // channels, the same pixels.
+  const std::vector<uint8_t> encoded = EncodeErrorMapPng(map, 1.0);
+  const cv::Mat decoded = cv::imdecode(cv::Mat(encoded), cv::IMREAD_UNCHANGED);
+  REQUIRE(decoded.type() == CV_8UC3);
+  REQUIRE(decoded.cols == kW);
+  REQUIRE(decoded.rows == kH);
+  CHECK(cv::norm(decoded, png, cv::NORM_INF) == 0);
+  const std::vector<uint8_t> bgr = ColorizeErrorMap(map, 1.0);
+  REQUIRE(bgr.size() == 3u * kW * kH);
+  CHECK(std::equal(bgr.begin(), bgr.end(), decoded.data));
   std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a map without positive values gets the scale [0, 1]", "[error_map]") {
+  ErrorMap map;
+  map.width = 2;
+  map.height = 1;
+  map.mean_epe = {std::numeric_limits<float>::quiet_NaN(), 0.0f};
+  map.windows = {0, 1};
+  CHECK(OwnErrorMapScale(map) == 1.0);
+  map.mean_epe[1] = 0.125f;
+  CHECK(OwnErrorMapScale(map) == 0.125);
 }
 
 }  // namespace

@@ -60,6 +60,39 @@ TEST_CASE("The report escapes every input string and contains table rows and cur
   CHECK(html.find("NaN") == std::string::npos);
 }
 
+TEST_CASE(
+    "Error maps: the caption states the scale; maps of one frame on different scales are flagged") {
+  std::vector<EntryResult> results = {SampleEntry("A", "a", "single-image", 2.0, 1.0),
+                                      SampleEntry("B", "b", "single-image", 1.0, 1.0)};
+  ErrorMapImage map;
+  map.frame = "000000";
+  map.png = "PNG";
+  map.vmax = 3;
+  results[0].sequences[0].error_maps = {map};
+  map.vmax = 4;
+  results[1].sequences[0].error_maps = {map};
+  const std::string kNote = "do not share one colour scale";
+  std::string html = HtmlReport(BuildLeaderboard(results));
+  CHECK(Count(html, kNote) == 1);
+  CHECK(Count(html, "colour scale 0 to 3.00 px (TURBO, the map&#39;s largest value)") == 2);
+  CHECK(Count(html, "colour scale 0 to 4.00 px (TURBO, the map&#39;s largest value)") == 2);
+
+  for (EntryResult& entry : results) {
+    entry.config.heatmap_max = 3;
+    entry.sequences[0].error_maps[0].vmax = 3;
+  }
+  html = HtmlReport(BuildLeaderboard(results));
+  CHECK(Count(html, kNote) == 0);
+  // alt text and caption of both maps
+  CHECK(Count(html, "colour scale 0 to 3.00 px (TURBO, --heatmap-max, larger errors saturate)") ==
+        4);
+
+  // The same scale on different frames needs no note either way.
+  results[1].sequences[0].error_maps[0].vmax = 4;
+  results[1].sequences[0].error_maps[0].frame_index = 1;
+  CHECK(Count(HtmlReport(BuildLeaderboard(results)), kNote) == 0);
+}
+
 TEST_CASE("The report lists the adapter sanity warnings, escaped") {
   std::vector<EntryResult> results = {SampleEntry("Flipped", "flipped", "single-image", 3.0, 1.0),
                                       SampleEntry("Clean", "clean", "sequence", 1.0, 1.2)};

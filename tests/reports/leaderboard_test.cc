@@ -103,3 +103,23 @@ TEST_CASE("Results files: schema fields, nulls with reasons, round trip") {
   bad["summary"].erase("nose");
   CHECK_THROWS_AS(ParseResultsJson(bad, "x.json"), InputError);
 }
+
+TEST_CASE("Results files: the error maps' fixed colour scale (--heatmap-max)") {
+  EntryResult entry = SampleEntry("A", "a", "single-image", 2.0, 1.0);
+  ordered_json json = ResultsJson(entry);
+  CHECK(json["config"]["heatmap_max"].is_null());  // each map's own scale
+  entry.config.heatmap_max = 2.5;
+  json = ResultsJson(entry);
+  CHECK(json["config"]["heatmap_max"] == 2.5);
+  CHECK(ParseResultsJson(ordered_json::parse(json.dump()), "x.json").config.heatmap_max == 2.5);
+  // Results written before the option existed have no field: each map's own scale.
+  json["config"].erase("heatmap_max");
+  CHECK(ParseResultsJson(json, "x.json").config.heatmap_max == 0);
+  for (const ordered_json& bad : {ordered_json(-1.0), ordered_json(0.0), ordered_json("2")}) {
+    json["config"]["heatmap_max"] = bad;
+    CHECK_THROWS_AS(ParseResultsJson(json, "x.json"), InputError);
+  }
+  // The colour scale changes pictures, not numbers: such results stay comparable.
+  std::vector<EntryResult> results = {entry, SampleEntry("B", "b", "single-image", 1.0, 1.0)};
+  CHECK(BuildLeaderboard(results).rows.size() == 2);
+}
