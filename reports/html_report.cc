@@ -8,6 +8,7 @@
 #include <set>
 
 #include "benchmark/result_json.h"
+#include "metrics/error_map.h"
 #include "reports/tables.h"
 
 namespace ssme {
@@ -325,45 +326,74 @@ std::string AdapterWarnings(const Leaderboard& board) {
       count, count == 1 ? "" : "s", rows);
 }
 
+// The TURBO scale of the maps as a data-URI PNG strip, drawn by the same code as the maps.
+std::string ColourBarUri() {
+  ErrorMap strip;
+  strip.width = 256;
+  strip.height = 1;
+  for (int i = 0; i < strip.width; ++i) strip.mean_epe.push_back(static_cast<float>(i / 255.0));
+  strip.windows.assign(strip.width, 1);
+  const std::vector<uint8_t> png = EncodeErrorMapPng(strip, 1.0);
+  return "data:image/png;base64," + Base64Encode(std::string(png.begin(), png.end()));
+}
+
+// One block per (sequence, frame), the entries side by side in leaderboard order (the paper's
+// Fig. 5), with the colour bar of the block's scale.
 std::string ErrorMaps(const Leaderboard& board) {
+  struct Shown {
+    const EntryResult* entry;
+    const ErrorMapImage* map;
+  };
+  std::vector<std::pair<std::string, int>> order;  // (sequence, t) in order of appearance
+  std::map<std::pair<std::string, int>, std::vector<Shown>> frames;
+  for (const LeaderboardRow& row : board.rows) {
+    for (const SequenceResult& sequence : row.entry->sequences) {
+      for (const ErrorMapImage& map : sequence.error_maps) {
+        const std::pair<std::string, int> key{sequence.id, map.frame_index};
+        if (frames.find(key) == frames.end()) order.push_back(key);
+        frames[key].push_back({row.entry, &map});
+      }
+    }
+  }
+  if (order.empty()) return "<p>No error maps (run with --heatmaps FRAMES).</p>\n";
+  const std::string bar = ColourBarUri();
   std::string out;
-  // Maps of one sequence and frame on different scales look alike when they are not: say so.
-  std::map<std::pair<std::string, int>, std::set<double>> scales;
-  for (const LeaderboardRow& row : board.rows) {
-    for (const SequenceResult& sequence : row.entry->sequences) {
-      for (const ErrorMapImage& map : sequence.error_maps) {
-        scales[{sequence.id, map.frame_index}].insert(map.vmax);
+  for (const auto& key : order) {
+    const std::vector<Shown>& shown = frames[key];
+    std::set<double> scales;
+    for (const Shown& s : shown) scales.insert(s.map->vmax);
+    const bool shared = scales.size() == 1;
+    out += fmt::format("<h3>{} — frame {} (t = {})</h3>\n", HtmlEscape(key.first),
+                       HtmlEscape(shown.front().map->frame), key.second);
+    // Maps on different scales look alike when they are not: say so where it happens.
+    out += fmt::format(
+        "<p class=\"scale\"><span>0</span><img class=\"colourbar\" alt=\"TURBO colour scale\" "
+        "src=\"{}\"><span>{}</span> mean over h of |f - f'| per pixel; black: not in the valid "
+        "set{}</p>\n",
+        bar, shared ? Num(*scales.begin()) + " px" : "each map's own top (caption)",
+        shared ? ""
+               : ". These maps do not share one colour scale, so equal colours are not equal "
+                 "errors: run ssme_eval with --heatmap-max PX for one scale");
+    out += "<div>";
+    for (const Shown& s : shown) {
+      const std::string caption =
+          fmt::format("{} — colour scale 0 to {} px (TURBO, {})", Label(*s.entry), Num(s.map->vmax),
+                      s.entry->config.heatmap_max > 0 ? "--heatmap-max, larger errors saturate"
+                                                      : "the map's largest value");
+      const std::string alt = fmt::format("{} — {} — frame {}", caption, key.first, s.map->frame);
+      if (s.map->png.empty()) {
+        out += "<figure class=\"map\"><p>(image not available: " + HtmlEscape(s.map->file) +
+               ")</p><figcaption>" + HtmlEscape(caption) + "</figcaption></figure>\n";
+        continue;
       }
+      out += fmt::format(
+          "<figure class=\"map\"><img alt=\"{}\" src=\"data:image/png;base64,{}\">"
+          "<figcaption>{}</figcaption></figure>\n",
+          HtmlEscape(alt), Base64Encode(s.map->png), HtmlEscape(caption));
     }
+    out += "</div>\n";
   }
-  if (std::any_of(scales.begin(), scales.end(),
-                  [](const auto& frame) { return frame.second.size() > 1; })) {
-    out =
-        "<p>These maps do not share one colour scale (see the captions), so equal colours are "
-        "not equal errors: run ssme_eval with --heatmap-max PX for one scale.</p>\n";
-  }
-  for (const LeaderboardRow& row : board.rows) {
-    for (const SequenceResult& sequence : row.entry->sequences) {
-      for (const ErrorMapImage& map : sequence.error_maps) {
-        const std::string caption = fmt::format(
-            "{} — {} — frame {} (t = {}); colour scale 0 to {} px (TURBO, {}), black: not "
-            "in the valid set",
-            Label(*row.entry), sequence.id, map.frame, map.frame_index, Num(map.vmax),
-            row.entry->config.heatmap_max > 0 ? "--heatmap-max, larger errors saturate"
-                                              : "the map's largest value");
-        if (map.png.empty()) {
-          out += "<figure class=\"map\"><p>(image not available: " + HtmlEscape(map.file) +
-                 ")</p><figcaption>" + HtmlEscape(caption) + "</figcaption></figure>\n";
-          continue;
-        }
-        out += fmt::format(
-            "<figure class=\"map\"><img alt=\"{0}\" src=\"data:image/png;base64,{1}\">"
-            "<figcaption>{0}</figcaption></figure>\n",
-            HtmlEscape(caption), Base64Encode(map.png));
-      }
-    }
-  }
-  return out.empty() ? "<p>No error maps (run with --heatmaps FRAMES).</p>\n" : out;
+  return out;
 }
 
 constexpr const char* kStyle = R"(body{font-family:sans-serif;margin:1.5em;color:#222}
@@ -374,8 +404,9 @@ margin:0 1em 1em 0;vertical-align:top}svg text{font-size:11px}svg .title{font-si
 font-weight:bold}.axis{stroke:#333}.grid{stroke:#e4e4e4}.legend span{margin-right:1em;
 font-size:12px;white-space:nowrap}.legend i{display:inline-block;width:12px;height:12px;
 margin-right:4px;vertical-align:middle}figure.map{display:inline-block;margin:0 1em 1em 0}
-figure.map img{max-width:420px;image-rendering:pixelated;border:1px solid #ccc}
-figcaption{font-size:12px;max-width:420px})";
+figure.map img{max-width:300px;image-rendering:pixelated;border:1px solid #ccc}
+figcaption{font-size:12px;max-width:300px}p.scale{font-size:12px}p.scale span{margin:0 4px}
+img.colourbar{width:256px;height:12px;vertical-align:middle;border:1px solid #ccc})";
 
 // Sort by a clicked header: numbers by data-v, text otherwise; empty (null) cells always last.
 constexpr const char* kScript = R"(document.querySelectorAll('table.sortable').forEach(function(t){

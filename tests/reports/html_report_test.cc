@@ -61,7 +61,7 @@ TEST_CASE("The report escapes every input string and contains table rows and cur
 }
 
 TEST_CASE(
-    "Error maps: the caption states the scale; maps of one frame on different scales are flagged") {
+    "Error maps: one block per frame, the caption states the scale, mixed scales are flagged") {
   std::vector<EntryResult> results = {SampleEntry("A", "a", "single-image", 2.0, 1.0),
                                       SampleEntry("B", "b", "single-image", 1.0, 1.0)};
   ErrorMapImage map;
@@ -74,6 +74,10 @@ TEST_CASE(
   const std::string kNote = "do not share one colour scale";
   std::string html = HtmlReport(BuildLeaderboard(results));
   CHECK(Count(html, kNote) == 1);
+  // One block for the frame, both entries side by side, one colour bar.
+  CHECK(Count(html, "<h3>seq01 — frame 000000 (t = 0)</h3>") == 1);
+  CHECK(Count(html, "class=\"colourbar\"") == 1);
+  CHECK(Count(html, "<figure class=\"map\">") == 2);
   CHECK(Count(html, "colour scale 0 to 3.00 px (TURBO, the map&#39;s largest value)") == 2);
   CHECK(Count(html, "colour scale 0 to 4.00 px (TURBO, the map&#39;s largest value)") == 2);
 
@@ -86,11 +90,14 @@ TEST_CASE(
   // alt text and caption of both maps
   CHECK(Count(html, "colour scale 0 to 3.00 px (TURBO, --heatmap-max, larger errors saturate)") ==
         4);
+  CHECK(html.find("<span>3.00 px</span>") != std::string::npos);  // the bar's top
 
   // The same scale on different frames needs no note either way.
   results[1].sequences[0].error_maps[0].vmax = 4;
   results[1].sequences[0].error_maps[0].frame_index = 1;
-  CHECK(Count(HtmlReport(BuildLeaderboard(results)), kNote) == 0);
+  html = HtmlReport(BuildLeaderboard(results));
+  CHECK(Count(html, kNote) == 0);
+  CHECK(Count(html, "<h3>seq01 — frame 000000") == 2);  // t = 0 and t = 1
 }
 
 TEST_CASE("The report lists the adapter sanity warnings, escaped") {
