@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <map>
 #include <set>
+#include <tuple>
 
 #include "benchmark/aggregate.h"
 #include "benchmark/atomic_write.h"
@@ -176,21 +177,24 @@ RunPlan PlanRun(const RunOptions& options) {
   }
 
   // A method may come as two folders of one name, one per category (the paper's Table 2 shows
-  // "Ours" in both blocks); two entries of one name in one category would be ambiguous rows.
-  std::map<std::pair<std::string, std::string>, std::string> folder_of_name;
+  // "Ours" in both blocks); two entries of one name in one category would be ambiguous rows. A
+  // smoothed entry has a row of its own where needed (BuildTableLayout), so it is told apart.
+  std::map<std::tuple<std::string, std::string, bool>, std::string> folder_of_name;
   std::map<std::string, size_t> entry_of_id;
   for (const std::string& folder : FindMethodFolders(options.pred_dir, &plan.ignored_folders)) {
     std::vector<MethodEntry> entries = LoadMethod(folder);
     if (entries.empty()) continue;
     for (const MethodEntry& entry : entries) {
       const std::string& name = entry.spec.name;
+      const bool smoothed = entry.temporal_sigma > 0;
       auto [it, inserted] =
-          folder_of_name.emplace(std::make_pair(name, entry.spec.category), folder);
+          folder_of_name.emplace(std::make_tuple(name, entry.spec.category, smoothed), folder);
       if (!inserted) {
         throw InputError(fmt::format(
-            "{}/method.json and {}/method.json both have the name \"{}\" in category \"{}\"; a "
-            "method name identifies one leaderboard row per category and must be unique there",
-            it->second, folder, name, entry.spec.category));
+            "{}/method.json and {}/method.json both have the name \"{}\" in category \"{}\"{}; "
+            "a method name identifies one leaderboard row per category and must be unique there",
+            it->second, folder, name, entry.spec.category,
+            smoothed ? " (temporal_sigma entries)" : ""));
       }
     }
     for (MethodEntry& entry : entries) {

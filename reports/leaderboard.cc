@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <map>
 #include <set>
 #include <tuple>
 
@@ -26,9 +27,21 @@ int CategoryOrder(const std::string& category) {
 Leaderboard BuildLeaderboard(const std::vector<EntryResult>& results) {
   Leaderboard board;
   std::set<std::string> ids;
+  // One table cell per (name, category, smoothed) (BuildTableLayout); results from several runs
+  // (ssme_eval leaderboard) can break what the runner checks within one run.
+  std::map<std::tuple<std::string, std::string, bool>, std::string> cell_owner;
   for (const EntryResult& entry : results) {
     if (!ids.insert(entry.method.id).second) {
       throw InputError(fmt::format("two results have the entry id \"{}\"", entry.method.id));
+    }
+    const MethodInfo& m = entry.method;
+    const auto [it, inserted] =
+        cell_owner.emplace(std::make_tuple(m.name, m.category, m.temporal_sigma > 0), m.id);
+    if (!inserted) {
+      throw InputError(fmt::format(
+          "results \"{}\" and \"{}\" are both{} entries named \"{}\" in category \"{}\": one "
+          "leaderboard row each would be ambiguous; rename one method",
+          it->second, m.id, m.temporal_sigma > 0 ? " smoothed" : "", m.name, m.category));
     }
   }
   if (!results.empty()) {

@@ -34,20 +34,28 @@ TableLayout BuildTableLayout(const Leaderboard& board) {
     }
   }
   // Rows keyed by method name (one row per method, its single-image and sequence entries side by
-  // side as in the paper's Table 2; the runner keeps names unique per category), in order of first
-  // appearance.
-  std::vector<std::pair<std::string, std::string>> keys;
-  std::map<std::pair<std::string, std::string>, std::map<std::string, const EntryResult*>> cells;
-  for (const LeaderboardRow& row : board.rows) {
-    const MethodInfo& method = row.entry->method;
-    const auto key = std::make_pair(method.name, std::string());
+  // side as in the paper's Table 2), in order of first appearance. A smoothed entry takes its
+  // method's row unless that row's sequence cell holds an entry of its own (a sequence method
+  // with temporal_sigma, SPEC 5): then it gets the row "<name> (smoothed)". BuildLeaderboard
+  // keeps (name, category, smoothed) unique, so no cell is claimed twice.
+  std::vector<std::string> keys;
+  std::map<std::string, std::map<std::string, const EntryResult*>> cells;
+  auto place = [&](const std::string& key, const EntryResult* entry) {
     if (!cells.count(key)) keys.push_back(key);
-    cells[key].emplace(method.category, row.entry);
+    cells[key].emplace(entry->method.category, entry);
+  };
+  for (bool smoothed : {false, true}) {
+    for (const LeaderboardRow& row : board.rows) {
+      const MethodInfo& method = row.entry->method;
+      if ((method.temporal_sigma > 0) != smoothed) continue;
+      const bool taken = cells.count(method.name) && cells[method.name].count(method.category);
+      place(taken ? method.name + " (smoothed)" : method.name, row.entry);
+    }
   }
   std::vector<std::vector<std::optional<double>>> values;
-  for (const auto& key : keys) {
+  for (const std::string& key : keys) {
     TableLayout::Row row;
-    row.method = key.first;
+    row.method = key;
     std::vector<std::optional<double>> row_values;
     for (const TableLayout::Column& column : layout.columns) {
       std::optional<double> value;

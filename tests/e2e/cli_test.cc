@@ -283,6 +283,31 @@ TEST_CASE("Error maps: --heatmap-max puts every map on one colour scale") {
   CHECK(own_result["summary"] == fixed_result["summary"]);
 }
 
+TEST_CASE("temporal_sigma on a sequence method: a second entry with a row of its own") {
+  const fs::path root = MakePlaneTree("seq_sigma");
+  const fs::path method = root / "pred" / "exact" / "method.json";
+  json spec = ReadJson(method);
+  REQUIRE(spec["category"] == "sequence");
+  spec["options"]["temporal_sigma"] = 1.5;
+  WriteText(method, spec.dump(1));
+  const fs::path out = root / "out";
+  const RunResult run =
+      Run(fmt::format("--gt {} --pred {} --out {} --windows 3 --cd-every 0", (root / "gt").string(),
+                      (root / "pred").string(), out.string()));
+  INFO(run.err);
+  REQUIRE(run.code == 0);
+  const json smoothed = ReadJson(out / "results" / "exact_smoothed.json");
+  CHECK(smoothed["method"]["category"] == "sequence");
+  CHECK(smoothed["method"]["temporal_sigma"] == 1.5);
+  // The plane moves at constant speed: a Gaussian filter of a linear motion is that motion,
+  // except near the ends, so the smoothed exact prediction is still nearly exact.
+  CHECK(smoothed["summary"]["face"]["ssme"].get<double>() < 0.05);
+  const std::string table = ReadWholeFile((out / "leaderboard.md").string());
+  CHECK(table.find("| Exact |") != std::string::npos);
+  CHECK(table.find("| Exact (smoothed) |") != std::string::npos);
+  CHECK(table.find("| Double speed |") != std::string::npos);
+}
+
 TEST_CASE("Exit codes for bad input (SPEC 6)") {
   const fs::path root = MakePlaneTree("bad");
   const std::string gt = (root / "gt").string(), pred = (root / "pred").string();

@@ -67,6 +67,21 @@ TEST_CASE("Results that are not comparable are rejected") {
   CHECK_THROWS_AS(BuildLeaderboard(results), InputError);  // duplicate id
 }
 
+TEST_CASE("Two results of one name in one category are rejected (ambiguous table rows)") {
+  // e.g. `ssme_eval leaderboard` over results of two runs; the tables would drop one of them.
+  std::vector<EntryResult> results = {SampleEntry("Same", "a", "sequence", 1.0, 1.0),
+                                      SampleEntry("Same", "b", "sequence", 2.0, 1.0)};
+  CHECK_THROWS_WITH(BuildLeaderboard(results), Catch::Contains("\"a\" and \"b\""));
+  results[1].method.category = "single-image";  // one row, two blocks: fine
+  CHECK(BuildLeaderboard(results).rows.size() == 2);
+  results[1].method.category = "sequence";
+  results[1].method.temporal_sigma = 2;  // a method and its smoothed entry: fine
+  CHECK(BuildLeaderboard(results).rows.size() == 2);
+  results.push_back(SampleEntry("Same", "c", "sequence", 3.0, 1.0));
+  results[2].method.temporal_sigma = 1;  // two smoothed entries of one name: ambiguous
+  CHECK_THROWS_AS(BuildLeaderboard(results), InputError);
+}
+
 TEST_CASE("Results files: schema fields, nulls with reasons, round trip") {
   const EntryResult entry = SampleEntry("A", "a", "single-image", 2.0, 1.0, false);
   const ordered_json json = ResultsJson(entry);

@@ -1,6 +1,7 @@
 #include "reports/tables.h"
 
 #include <catch2/catch.hpp>
+#include <map>
 #include <sstream>
 
 #include "sample_results.h"
@@ -89,6 +90,27 @@ TEST_CASE("Markdown table: Table 2 blocks, one row per method, '-' for null, bes
   CHECK(mpt[15] == "-");                               // ears CD null
   CHECK(mpt[20] == "-");                               // ears SSME null
   for (int c = 11; c <= 20; ++c) CHECK(ours[c] == "-");
+}
+
+TEST_CASE("A sequence method's smoothed entry gets a row of its own") {
+  // SPEC 5: temporal_sigma works for any adapter; a sequence method's smoothed entry would
+  // otherwise claim its own method's sequence cell.
+  std::vector<EntryResult> results = {SampleEntry("Seq", "seq", "sequence", 2.0, 1.0),
+                                      SampleEntry("Seq", "seq_smoothed", "sequence", 1.5, 1.0),
+                                      SampleEntry("Img", "img", "single-image", 3.0, 1.0),
+                                      SampleEntry("Img", "img_smoothed", "sequence", 2.5, 1.0)};
+  results[1].method.temporal_sigma = 2;
+  results[3].method.temporal_sigma = 2;
+  const std::vector<std::string> lines = Lines(MarkdownTable(BuildLeaderboard(results)));
+  REQUIRE(lines.size() == 4 + 3);  // rows Img, Seq, Seq (smoothed)
+  std::map<std::string, std::vector<std::string>> rows;
+  for (size_t i = 4; i < lines.size(); ++i) rows[Cells(lines[i])[0]] = Cells(lines[i]);
+  REQUIRE(rows.count("Seq (smoothed)"));
+  CHECK(rows["Seq"][16] == "2.00");
+  CHECK(rows["Seq (smoothed)"][16] == "**1.50**");
+  CHECK(rows["Seq (smoothed)"][6] == "-");
+  CHECK(rows["Img"][6] == "**3.00**");
+  CHECK(rows["Img"][16] == "2.50");  // the single-image method's smoothed entry shares its row
 }
 
 TEST_CASE("Bold marks every value tied at the displayed precision") {
