@@ -211,6 +211,7 @@ ordered_json SequenceToJson(const SequenceResult& sequence,
     m["frame"] = map.frame;
     m["frame_index"] = map.frame_index;
     m["vmax"] = FiniteNumber(map.vmax, "error map vmax");
+    if (map.valid_pixels >= 0) m["valid_pixels"] = map.valid_pixels;
     m["file"] = map.file;
     if (embed_images) m["png_base64"] = Base64Encode(map.png);
     maps.push_back(std::move(m));
@@ -266,6 +267,12 @@ SequenceResult SequenceFromJson(const ordered_json& json, const std::string& whe
     map.frame = GetString(maps[i], "frame", w);
     map.frame_index = static_cast<int>(GetInteger(maps[i], "frame_index", w));
     map.vmax = GetNumber(maps[i], "vmax", w);
+    if (maps[i].contains("valid_pixels")) {
+      map.valid_pixels = GetInteger(maps[i], "valid_pixels", w);
+      if (map.valid_pixels < 0) {
+        throw InputError(fmt::format("{}.valid_pixels: expected a count >= 0", w));
+      }
+    }
     map.file = GetString(maps[i], "file", w);
     if (maps[i].contains("png_base64")) {
       map.png = Base64Decode(GetString(maps[i], "png_base64", w), w + ".png_base64");

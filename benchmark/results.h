@@ -51,6 +51,9 @@ struct ErrorMapImage {
   std::string frame;    // GT frame name
   std::string png;      // encoded PNG; empty when not loaded
   double vmax = 0;      // colour scale [0, vmax] pixels (TURBO)
+  // Pixels with at least one window; 0: an all-black map (e.g. the last frame, or a missing
+  // predicted frame), whose vmax is only a placeholder. -1: not recorded (older results).
+  long long valid_pixels = -1;
   std::string
       file;  // path relative to the output folder, e.g. error_maps/<entry>/<seq>_<frame>.png
 };

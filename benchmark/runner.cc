@@ -300,6 +300,19 @@ void PrintPlan(const RunPlan& plan, std::ostream& out) {
       unmatched_total += pair.unmatched_files.size();
     }
   }
+  // A --heatmaps frame a sequence does not have gives no map there; say so before the long work.
+  for (int frame : plan.config.heatmap_frames) {
+    size_t beyond = 0;
+    for (const GtSequence& sequence : plan.gt.sequences) {
+      beyond += static_cast<size_t>(frame) >= sequence.spec.frames.size() ? 1 : 0;
+    }
+    if (beyond > 0) {
+      out << fmt::format(
+          "warning: --heatmaps frame {} is beyond the last frame of {} of {} sequences: no error "
+          "map there\n",
+          frame, beyond, plan.gt.sequences.size());
+    }
+  }
   size_t in_shard = 0;
   for (const PlannedPair& pair : plan.pairs) in_shard += pair.in_shard ? 1 : 0;
   out << fmt::format(
@@ -427,6 +440,8 @@ SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int th
     // One fixed scale makes the maps of different methods comparable (the paper's Fig. 5);
     // without it each map spans its own range.
     const double vmax = config.heatmap_max > 0 ? config.heatmap_max : OwnErrorMapScale(map);
+    image.valid_pixels = std::count_if(map.windows.begin(), map.windows.end(),
+                                       [](int windows) { return windows > 0; });
     const std::vector<uint8_t> png = EncodeErrorMapPng(map, vmax);
     image.png.assign(png.begin(), png.end());
     image.vmax = vmax;

@@ -131,6 +131,7 @@ int Main(int argc, char** argv) {
   if (options.gt_dir.empty()) throw UsageError("--gt DIR is required (see --help)");
   if (options.pred_dir.empty()) throw UsageError("--pred DIR is required (see --help)");
   ParseShard(shard, &options.shard_index, &options.shard_count);
+  if (options.threads < 0) throw UsageError("--threads must be 0 (all cores) or more");
   if (!heatmaps.empty()) options.config.heatmap_frames = ParseFrameList(heatmaps);
   if (heatmap_max_option->count() > 0) {
     if (!(heatmap_max > 0) || !std::isfinite(heatmap_max)) {

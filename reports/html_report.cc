@@ -56,7 +56,9 @@ std::string LeaderboardTable(const Leaderboard& board) {
   for (const std::string& r : regions) {
     out += fmt::format("<th data-type=\"num\">CD {} (mm)</th>", HtmlEscape(r));
   }
-  out += "<th data-type=\"num\">Coverage face</th><th data-type=\"num\">Missing frames</th>";
+  out +=
+      fmt::format("<th data-type=\"num\">Coverage {}</th><th data-type=\"num\">Missing frames</th>",
+                  HtmlEscape(board.rank_region));
   out += "</tr></thead>\n<tbody>\n";
   for (const LeaderboardRow& row : board.rows) {
     const EntryResult& entry = *row.entry;
@@ -225,6 +227,15 @@ std::string BarChart(const Leaderboard& board, bool cd,
       if (!cd && r.ssme) y_max = std::max(y_max, *r.ssme);
     }
   }
+  if (!(y_max > 0)) {  // axes without bars would read as a failure to draw
+    return fmt::format(
+        "<figure class=\"panel\"><p>{}: no entry has a value (the reasons are in the "
+        "leaderboard's \"-\" cells{}).</p></figure>",
+        cd ? "CD per region" : "SSME per region",
+        cd && !board.rows.empty() && board.rows.front().entry->config.cd_every == 0
+            ? "; CD was not evaluated, --cd-every 0"
+            : "");
+  }
   const std::vector<double> y_ticks = NiceTicks(y_max, 5);
   const double group = (f.x1() - f.x0()) / std::max<size_t>(regions.size(), 1);
   std::vector<double> x_ticks;
@@ -361,8 +372,10 @@ std::string ErrorMaps(const Leaderboard& board) {
   for (const auto& key : order) {
     const std::vector<Shown>& shown = frames[key];
     std::set<double> scales;
-    for (const Shown& s : shown) scales.insert(s.map->vmax);
-    const bool shared = scales.size() == 1;
+    for (const Shown& s : shown) {
+      if (s.map->valid_pixels != 0) scales.insert(s.map->vmax);  // an empty map's is a placeholder
+    }
+    const bool shared = scales.size() <= 1;
     out += fmt::format("<h3>{} — frame {} (t = {})</h3>\n", HtmlEscape(key.first),
                        HtmlEscape(shown.front().map->frame), key.second);
     // Maps on different scales look alike when they are not: say so where it happens.
@@ -370,16 +383,25 @@ std::string ErrorMaps(const Leaderboard& board) {
         "<p class=\"scale\"><span>0</span><img class=\"colourbar\" alt=\"TURBO colour scale\" "
         "src=\"{}\"><span>{}</span> mean over h of |f - f'| per pixel; black: not in the valid "
         "set{}</p>\n",
-        bar, shared ? Num(*scales.begin()) + " px" : "each map's own top (caption)",
+        bar,
+        scales.empty() ? "-"
+        : shared       ? Num(*scales.begin()) + " px"
+                       : "each map's own top (caption)",
         shared ? ""
                : ". These maps do not share one colour scale, so equal colours are not equal "
                  "errors: run ssme_eval with --heatmap-max PX for one scale");
     out += "<div>";
     for (const Shown& s : shown) {
       const std::string caption =
-          fmt::format("{} — colour scale 0 to {} px (TURBO, {})", Label(*s.entry), Num(s.map->vmax),
-                      s.entry->config.heatmap_max > 0 ? "--heatmap-max, larger errors saturate"
-                                                      : "the map's largest value");
+          s.map->valid_pixels == 0
+              ? fmt::format(
+                    "{} — all black: no pixel has a window at this frame (the last frame, or a "
+                    "missing predicted frame)",
+                    Label(*s.entry))
+              : fmt::format(
+                    "{} — colour scale 0 to {} px (TURBO, {})", Label(*s.entry), Num(s.map->vmax),
+                    s.entry->config.heatmap_max > 0 ? "--heatmap-max, larger errors saturate"
+                                                    : "the map's largest value");
       const std::string alt = fmt::format("{} — {} — frame {}", caption, key.first, s.map->frame);
       if (s.map->png.empty()) {
         out += "<figure class=\"map\"><p>(image not available: " + HtmlEscape(s.map->file) +
@@ -479,7 +501,7 @@ std::string HtmlReport(const Leaderboard& board) {
         "<p>N_H = {} windows, pixel stride {}, min coverage {}, CD alignment {}, CD "
         "every {} frame(s){}; ssme_eval {}. Ranked by {} SSME within each category; "
         "lower is better. SSME in pixels, CD in mm.</p>\n",
-        c.num_windows, c.stride, Num(c.min_coverage), HtmlEscape(c.cd_alignment), c.cd_every,
+        c.num_windows, c.stride, c.min_coverage, HtmlEscape(c.cd_alignment), c.cd_every,
         c.strict ? ", strict" : "", HtmlEscape(c.tool_version), HtmlEscape(board.rank_region));
   }
   out += "<h2>Leaderboard</h2>\n<p>Click a column header to sort.</p>\n" + LeaderboardTable(board);

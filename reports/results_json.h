@@ -15,7 +15,8 @@
 //                                          "cd": {"mean", "median", "std", "count"} | null}},
 //                   "cd_frames": [{"frame", "scale", "rotation", "translation", "iterations",
 //                                  "converged", "final_msd"}],
-//                   "error_maps": [{"frame", "frame_index", "vmax", "file"}]}]}
+//                   "error_maps": [{"frame", "frame_index", "vmax", "valid_pixels" (pixels with a
+//                                   window; 0: all black), "file"}]}]}
 // A null always has a "<field>_reason" string beside it; numbers are finite (see
 // benchmark/result_json.h for the number formatting).
 

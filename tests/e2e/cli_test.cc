@@ -281,6 +281,23 @@ TEST_CASE("Error maps: --heatmap-max puts every map on one colour scale") {
 
   // The numbers do not change with the scale.
   CHECK(own_result["summary"] == fixed_result["summary"]);
+  CHECK(own_map["valid_pixels"] == own_colours.begin()->second);
+
+  // The last frame has no window: an all-black map that says so; a frame beyond the sequence
+  // gets a warning before the work.
+  const fs::path last = root / "last";
+  const RunResult run = Run(fmt::format(
+      "--gt {} --pred {} --windows 3 --cd-every 0 --heatmaps "
+      "{},99 --out {}",
+      (root / "gt").string(), (root / "pred").string(), kPlaneFrames - 1, last.string()));
+  INFO(run.err);
+  REQUIRE(run.code == 0);
+  CHECK(run.err.find("warning: --heatmaps frame 99 is beyond the last frame of 1 of 1 sequences") !=
+        std::string::npos);
+  const json last_maps = ReadJson(last / "results" / "double.json")["sequences"][0]["error_maps"];
+  REQUIRE(last_maps.size() == 1);
+  CHECK(last_maps[0]["valid_pixels"] == 0);
+  CHECK(MapColours(last / last_maps[0]["file"].get<std::string>()).empty());
 }
 
 TEST_CASE("temporal_sigma on a sequence method: a second entry with a row of its own") {
@@ -319,6 +336,7 @@ TEST_CASE("Exit codes for bad input (SPEC 6)") {
   CHECK(Run(fmt::format("--gt {} --pred {} --out {} --cd-alignment affine", gt, pred, out)).code ==
         2);
   CHECK(Run(fmt::format("--gt {} --pred {} --out {} --heatmaps 1,x", gt, pred, out)).code == 2);
+  CHECK(Run(fmt::format("--gt {} --pred {} --out {} --threads -1", gt, pred, out)).code == 2);
   for (const char* bad : {"0", "-1", "nan", "inf", "abc"}) {
     INFO(bad);
     CHECK(Run(fmt::format("--gt {} --pred {} --out {} --heatmaps 0 --heatmap-max {}", gt, pred, out,

@@ -100,6 +100,41 @@ TEST_CASE(
   CHECK(Count(html, "<h3>seq01 — frame 000000") == 2);  // t = 0 and t = 1
 }
 
+TEST_CASE("Error maps: an all-black map is said to be one and sets no scale") {
+  std::vector<EntryResult> results = {SampleEntry("A", "a", "single-image", 2.0, 1.0),
+                                      SampleEntry("B", "b", "single-image", 1.0, 1.0)};
+  ErrorMapImage map;
+  map.frame = "000009";
+  map.png = "PNG";
+  map.vmax = 2;
+  map.valid_pixels = 100;
+  results[0].sequences[0].error_maps = {map};
+  map.vmax = 1;  // OwnErrorMapScale's placeholder
+  map.valid_pixels = 0;
+  results[1].sequences[0].error_maps = {map};
+  const std::string html = HtmlReport(BuildLeaderboard(results));
+  CHECK(Count(html, "do not share one colour scale") == 0);
+  CHECK(html.find("<span>2.00 px</span>") != std::string::npos);
+  CHECK(Count(html, "B — all black: no pixel has a window at this frame") == 2);  // alt, caption
+  CHECK(html.find("0 to 1.00 px") == std::string::npos);
+}
+
+TEST_CASE("Report header: the options as given, the rank region's coverage, no empty charts") {
+  std::vector<EntryResult> results = {SampleEntry("A", "a", "single-image", 2.0, std::nullopt),
+                                      SampleEntry("B", "b", "single-image", 1.0, std::nullopt)};
+  for (EntryResult& entry : results) {
+    entry.config.min_coverage = 0.125;
+    entry.config.cd_every = 0;
+  }
+  const std::string html = HtmlReport(BuildLeaderboard(results));
+  CHECK(html.find("min coverage 0.125,") != std::string::npos);
+  CHECK(html.find("<th data-type=\"num\">Coverage face</th>") != std::string::npos);
+  // No CD value anywhere: a sentence instead of empty axes; the SSME chart is drawn.
+  CHECK(html.find("CD per region: no entry has a value") != std::string::npos);
+  CHECK(html.find("--cd-every 0") != std::string::npos);
+  CHECK(Count(html, "<svg class=\"bars\"") == 1);
+}
+
 TEST_CASE("The report lists the adapter sanity warnings, escaped") {
   std::vector<EntryResult> results = {SampleEntry("Flipped", "flipped", "single-image", 3.0, 1.0),
                                       SampleEntry("Clean", "clean", "sequence", 1.0, 1.2)};

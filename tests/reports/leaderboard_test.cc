@@ -134,6 +134,20 @@ TEST_CASE("Results files: the error maps' fixed colour scale (--heatmap-max)") {
     json["config"]["heatmap_max"] = bad;
     CHECK_THROWS_AS(ParseResultsJson(json, "x.json"), InputError);
   }
+  // An error map's count of pixels with a window round-trips; older files have none (-1).
+  ErrorMapImage map;
+  map.frame = "000000";
+  map.vmax = 1;
+  map.valid_pixels = 0;
+  entry.sequences[0].error_maps = {map};
+  json = ResultsJson(entry);
+  CHECK(json["sequences"][0]["error_maps"][0]["valid_pixels"] == 0);
+  CHECK(ParseResultsJson(json, "x.json").sequences[0].error_maps[0].valid_pixels == 0);
+  json["sequences"][0]["error_maps"][0].erase("valid_pixels");
+  CHECK(ParseResultsJson(json, "x.json").sequences[0].error_maps[0].valid_pixels == -1);
+  json["sequences"][0]["error_maps"][0]["valid_pixels"] = -3;
+  CHECK_THROWS_AS(ParseResultsJson(json, "x.json"), InputError);
+  json["sequences"][0]["error_maps"][0]["valid_pixels"] = 0;
   // The colour scale changes pictures, not numbers: such results stay comparable.
   std::vector<EntryResult> results = {entry, SampleEntry("B", "b", "single-image", 1.0, 1.0)};
   CHECK(BuildLeaderboard(results).rows.size() == 2);
