@@ -69,14 +69,22 @@ std::string LeaderboardTable(const Leaderboard& board) {
         "<td data-v=\"{0}\">{0}</td><td data-v=\"{1}\">{1}</td>"
         "<td data-v=\"{2}\">{2}</td>",
         HtmlEscape(Label(entry)), HtmlEscape(entry.method.id), HtmlEscape(entry.method.category));
+    const size_t sequences = entry.sequences.size();
+    // A value over fewer than all sequences carries the tables' mark, with the count.
+    auto partial_cell = [&](double value, size_t used) {
+      if (used >= sequences) return NumberCell(value);
+      return fmt::format("<td data-v=\"{}\" title=\"{} of {} sequences: {}\">{}{}</td>",
+                         FiniteNumber(value, "cell").dump(), used, sequences,
+                         HtmlEscape(kPartialNote), Num(value), kPartialMark);
+    };
     for (const std::string& name : regions) {
       const RegionResult* region = FindRegion(entry, name);
-      out += region && region->ssme ? NumberCell(*region->ssme)
+      out += region && region->ssme ? partial_cell(*region->ssme, region->sequences_used)
                                     : NullCell(region ? region->ssme_reason : "no such region");
     }
     for (const std::string& name : regions) {
       const RegionResult* region = FindRegion(entry, name);
-      out += region && region->cd ? NumberCell(region->cd->mean)
+      out += region && region->cd ? partial_cell(region->cd->mean, region->cd->count)
                                   : NullCell(region ? region->cd_reason : "no such region");
     }
     const RegionResult* face = FindRegion(entry, board.rank_region);
@@ -88,6 +96,9 @@ std::string LeaderboardTable(const Leaderboard& board) {
     out += "</tr>\n";
   }
   out += "</tbody></table>\n";
+  if (AnyPartial(BuildTableLayout(board))) {
+    out += fmt::format("<p>{} {}</p>\n", kPartialMark, HtmlEscape(kPartialNote));
+  }
   return out;
 }
 

@@ -122,7 +122,11 @@ ordered_json LeaderboardJson(const Leaderboard& board) {
     ordered_json ssme = ordered_json::object(), ssme_reason = ordered_json::object();
     ordered_json cd = ordered_json::object(), cd_reason = ordered_json::object();
     ordered_json coverage = ordered_json::object(), ssme_h = ordered_json::object();
+    // How many sequences each value averages (SPEC 4 leaves out those without one).
+    ordered_json ssme_sequences = ordered_json::object(), cd_sequences = ordered_json::object();
     for (const RegionResult& region : entry.summary) {
+      ssme_sequences[region.name] = region.sequences_used;
+      cd_sequences[region.name] = region.cd ? region.cd->count : 0;
       ssme[region.name] = OptionalNumber(region.ssme, region.name);
       if (!region.ssme) ssme_reason[region.name] = region.ssme_reason;
       if (region.cd) {
@@ -143,6 +147,9 @@ ordered_json LeaderboardJson(const Leaderboard& board) {
     e["cd_reason"] = std::move(cd_reason);
     e["coverage"] = std::move(coverage);
     e["ssme_h"] = std::move(ssme_h);
+    e["sequences"] = entry.sequences.size();
+    e["ssme_sequences"] = std::move(ssme_sequences);
+    e["cd_sequences"] = std::move(cd_sequences);
     size_t missing = 0;
     for (const SequenceResult& sequence : entry.sequences)
       missing += sequence.missing_frames.size();

@@ -10,7 +10,9 @@
 //    "entries": [{"rank", "id", "method", "category", "adapter", "folder", "temporal_sigma",
 //                 "ssme": {<region>: x|null}, "ssme_reason": {<region>: why} (nulls only),
 //                 "cd": {<region>: mean|null}, "cd_reason": {...}, "coverage": {<region>: x},
-//                 "ssme_h": {<region>: [N_H values|null]}, "missing_frames": total,
+//                 "ssme_h": {<region>: [N_H values|null]}, "sequences" (count),
+//                 "ssme_sequences", "cd_sequences": {<region>: sequences the value averages},
+//                 "missing_frames": total,
 //                 "results": "results/<id>.json"}]}
 
 #include <optional>

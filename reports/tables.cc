@@ -59,17 +59,24 @@ TableLayout BuildTableLayout(const Leaderboard& board) {
     std::vector<std::optional<double>> row_values;
     for (const TableLayout::Column& column : layout.columns) {
       std::optional<double> value;
+      bool partial = false;
       auto it = cells[key].find(column.category);
       if (it != cells[key].end()) {
         if (const RegionResult* region = FindRegion(*it->second, column.region)) {
+          const size_t sequences = it->second->sequences.size();
           if (column.is_cd) {
-            if (region->cd) value = region->cd->mean;
+            if (region->cd) {
+              value = region->cd->mean;
+              partial = region->cd->count < sequences;
+            }
           } else {
             value = region->ssme;
+            partial = value && static_cast<size_t>(region->sequences_used) < sequences;
           }
         }
       }
       row.cells.push_back(value ? fmt::format("{:.2f}", *value) : "-");
+      row.partial.push_back(partial);
       row_values.push_back(value);
     }
     layout.rows.push_back(std::move(row));
@@ -89,6 +96,15 @@ TableLayout BuildTableLayout(const Leaderboard& board) {
     }
   }
   return layout;
+}
+
+bool AnyPartial(const TableLayout& layout) {
+  for (const TableLayout::Row& row : layout.rows) {
+    for (bool partial : row.partial) {
+      if (partial) return true;
+    }
+  }
+  return false;
 }
 
 std::string MarkdownEscape(const std::string& text) {
@@ -169,11 +185,13 @@ std::string MarkdownTable(const Leaderboard& board) {
   for (const TableLayout::Row& row : layout.rows) {
     out += "| " + MarkdownEscape(row.method) + " |";
     for (size_t c = 0; c < row.cells.size(); ++c) {
-      out +=
-          row.best[c] ? fmt::format(" **{}** |", row.cells[c]) : fmt::format(" {} |", row.cells[c]);
+      const std::string cell = row.cells[c] + (row.partial[c] ? kPartialMark : "");
+      out += row.best[c] ? fmt::format(" **{}** |", cell) : fmt::format(" {} |", cell);
     }
     out += "\n";
   }
+  if (AnyPartial(layout))
+    out += fmt::format("\n{} {}\n", kPartialMark, MarkdownEscape(kPartialNote));
   return out;
 }
 
@@ -202,11 +220,14 @@ std::string LatexTable(const Leaderboard& board) {
   for (const TableLayout::Row& row : layout.rows) {
     out += LatexEscape(row.method);
     for (size_t c = 0; c < row.cells.size(); ++c) {
-      out += row.best[c] ? " & \\textbf{" + row.cells[c] + "}" : " & " + row.cells[c];
+      const std::string cell = row.cells[c] + (row.partial[c] ? "$^\\dagger$" : "");
+      out += row.best[c] ? " & \\textbf{" + cell + "}" : " & " + cell;
     }
     out += " \\\\\n";
   }
   out += "\\hline\n\\end{tabular}\n";
+  if (AnyPartial(layout))
+    out += "\\par{\\footnotesize $^\\dagger$ " + LatexEscape(kPartialNote) + "}\n";
   return out;
 }
 

@@ -29,12 +29,24 @@ struct TableLayout {
     std::string method;
     std::vector<std::string> cells;  // "-" or the value with two decimals
     std::vector<bool> best;
+    // The value averages fewer sequences than the entry has (SPEC 4 leaves out those without
+    // one: coverage below min_coverage, ...): the tables mark it, so that a rank won on an
+    // easier subset shows.
+    std::vector<bool> partial;
   };
   std::vector<Column> columns;
   std::vector<Row> rows;
 };
 
 TableLayout BuildTableLayout(const Leaderboard& leaderboard);
+bool AnyPartial(const TableLayout& layout);
+
+// What the mark on a partial value means (Markdown and HTML; LaTeX writes $^\dagger$).
+inline constexpr const char* kPartialMark = "†";
+inline constexpr const char* kPartialNote =
+    "averaged over fewer than all sequences: SPEC 4 leaves out the sequences without a value "
+    "(coverage below min_coverage, no CD frame), so it may rest on easier ones; "
+    "results/<entry>.json has the values per sequence.";
 
 std::string MarkdownTable(const Leaderboard& leaderboard);
 std::string LatexTable(const Leaderboard& leaderboard);

@@ -135,6 +135,22 @@ TEST_CASE("Report header: the options as given, the rank region's coverage, no e
   CHECK(Count(html, "<svg class=\"bars\"") == 1);
 }
 
+TEST_CASE("Leaderboard cells over fewer than all sequences carry the mark and the count") {
+  std::vector<EntryResult> results = {SampleEntry("A", "a", "sequence", 2.0, 1.0)};
+  results[0].sequences.push_back(results[0].sequences[0]);
+  for (RegionResult& region : results[0].summary) {
+    region.sequences_used = 2;
+    if (region.cd) region.cd->count = 2;
+  }
+  std::string html = HtmlReport(BuildLeaderboard(results));
+  CHECK(html.find("of 2 sequences") == std::string::npos);
+  results[0].summary[0].sequences_used = 1;
+  html = HtmlReport(BuildLeaderboard(results));
+  CHECK(Count(html, "title=\"1 of 2 sequences: averaged over fewer") == 1);
+  CHECK(html.find(">2.00†</td>") != std::string::npos);
+  CHECK(html.find("<p>† averaged over fewer than all sequences") != std::string::npos);
+}
+
 TEST_CASE("The report lists the adapter sanity warnings, escaped") {
   std::vector<EntryResult> results = {SampleEntry("Flipped", "flipped", "single-image", 3.0, 1.0),
                                       SampleEntry("Clean", "clean", "sequence", 1.0, 1.2)};

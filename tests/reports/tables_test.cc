@@ -113,6 +113,49 @@ TEST_CASE("A sequence method's smoothed entry gets a row of its own") {
   CHECK(rows["Img"][16] == "2.50");  // the single-image method's smoothed entry shares its row
 }
 
+TEST_CASE("Values over fewer than all sequences are marked in every table") {
+  // B's face SSME averages 1 of its 2 sequences (the other below min_coverage, SPEC 4), its CD
+  // both; A has both everywhere.
+  std::vector<EntryResult> results = {SampleEntry("A", "a", "sequence", 2.0, 1.0),
+                                      SampleEntry("B", "b", "sequence", 1.0, 1.0)};
+  for (EntryResult& entry : results) {
+    entry.sequences.push_back(entry.sequences[0]);
+    entry.sequences[1].id = "seq02";
+    for (RegionResult& region : entry.summary) {
+      region.sequences_used = 2;
+      if (region.cd) region.cd->count = 2;
+    }
+  }
+  results[1].summary[0].sequences_used = 1;  // face
+  const Leaderboard board = BuildLeaderboard(results);
+  const TableLayout layout = BuildTableLayout(board);
+  REQUIRE(AnyPartial(layout));
+  const std::vector<std::string> lines = Lines(MarkdownTable(board));
+  const std::vector<std::string> b = Cells(lines[4]);  // B ranks first
+  const std::vector<std::string> a = Cells(lines[5]);
+  REQUIRE(b[0] == "B");
+  CHECK(b[6] == "**1.00†**");  // sequence SSME face (no single-image block here)
+  CHECK(b[1] == "**1.00**");   // CD face: both sequences
+  CHECK(a[6] == "2.00");
+  CHECK(lines.back().rfind("† averaged over fewer than all sequences", 0) == 0);
+  const std::string latex = LatexTable(board);
+  CHECK(latex.find("\\textbf{1.00$^\\dagger$}") != std::string::npos);
+  CHECK(latex.find("\\par{\\footnotesize $^\\dagger$ averaged over") != std::string::npos);
+  CHECK(latex.find("min\\_coverage") != std::string::npos);  // escaped
+
+  const ordered_json json = LeaderboardJson(board);
+  CHECK(json["entries"][0]["sequences"] == 2);
+  CHECK(json["entries"][0]["ssme_sequences"]["face"] == 1);
+  CHECK(json["entries"][0]["cd_sequences"]["face"] == 2);
+  CHECK(json["entries"][1]["ssme_sequences"]["face"] == 2);
+
+  results[1].summary[0].sequences_used = 2;
+  const Leaderboard full = BuildLeaderboard(results);
+  CHECK_FALSE(AnyPartial(BuildTableLayout(full)));
+  CHECK(MarkdownTable(full).find("†") == std::string::npos);
+  CHECK(LatexTable(full).find("dagger") == std::string::npos);
+}
+
 TEST_CASE("Bold marks every value tied at the displayed precision") {
   std::vector<EntryResult> results = {SampleEntry("A", "a", "sequence", 1.001, 1.0),
                                       SampleEntry("B", "b", "sequence", 1.004, 2.0)};
