@@ -6,6 +6,8 @@
 #                                   --out ssme_out [extra args]
 # Unless the extra args set --cd-every, CD runs on every 10th frame (6 frames per sequence): CD
 # with ICP costs about 4x the SSME per frame, and the demo must stay under 2 minutes on 2 cores.
+# Unless they set --heatmaps or --heatmap-max, the report shows the error maps of frames 0 and 30
+# on one scale, 0-8 px (the paper's Fig. 5).
 # Environment: SSME_DEMO_OUT (default ssme_out), SSME_DEMO_SEED (default 1).
 set -euo pipefail
 
@@ -42,10 +44,16 @@ else
   echo "[demo] using the synthetic demo subset in $DATA" >&2
 fi
 
-DEFAULTS=(--cd-every 10)
+CD_DEFAULT=(--cd-every 10)
+# Error maps of frames 0 and 30 on one colour scale, so the report's Fig. 5 compares the trackers.
+MAP_DEFAULT=(--heatmaps 0,30 --heatmap-max 8)
 for arg in "$@"; do
-  case "$arg" in --cd-every|--cd-every=*) DEFAULTS=() ;; esac
+  case "$arg" in
+    --cd-every|--cd-every=*) CD_DEFAULT=() ;;
+    --heatmaps|--heatmaps=*|--heatmap-max|--heatmap-max=*) MAP_DEFAULT=() ;;
+  esac
 done
+DEFAULTS=("${CD_DEFAULT[@]}" "${MAP_DEFAULT[@]}")
 
 start=$(date +%s)
 "$EVAL" --gt "$DATA/gt" --pred "$DATA/pred" --out "$OUT" "${DEFAULTS[@]}" "$@"

@@ -392,8 +392,8 @@ std::string ErrorMaps(const Leaderboard& board) {
     // Maps on different scales look alike when they are not: say so where it happens.
     out += fmt::format(
         "<p class=\"scale\"><span>0</span><img class=\"colourbar\" alt=\"TURBO colour scale\" "
-        "src=\"{}\"><span>{}</span> mean over h of |f - f'| per pixel; black: not in the valid "
-        "set{}</p>\n",
+        "src=\"{}\"><span>{}</span> TURBO: mean over h of |f - f'| per pixel; black: not in the "
+        "valid set{}</p>\n",
         bar,
         scales.empty() ? "-"
         : shared       ? Num(*scales.begin()) + " px"
@@ -409,10 +409,9 @@ std::string ErrorMaps(const Leaderboard& board) {
                     "{} — all black: no pixel has a window at this frame (the last frame, or a "
                     "missing predicted frame)",
                     Label(*s.entry))
-              : fmt::format(
-                    "{} — colour scale 0 to {} px (TURBO, {})", Label(*s.entry), Num(s.map->vmax),
-                    s.entry->config.heatmap_max > 0 ? "--heatmap-max, larger errors saturate"
-                                                    : "the map's largest value");
+              : fmt::format("{} — 0 to {} px ({})", Label(*s.entry), Num(s.map->vmax),
+                            s.entry->config.heatmap_max > 0 ? "--heatmap-max; larger saturate"
+                                                            : "the map's largest value");
       const std::string alt = fmt::format("{} — {} — frame {}", caption, key.first, s.map->frame);
       if (s.map->png.empty()) {
         out += "<figure class=\"map\"><p>(image not available: " + HtmlEscape(s.map->file) +

@@ -78,8 +78,8 @@ TEST_CASE(
   CHECK(Count(html, "<h3>seq01 — frame 000000 (t = 0)</h3>") == 1);
   CHECK(Count(html, "class=\"colourbar\"") == 1);
   CHECK(Count(html, "<figure class=\"map\">") == 2);
-  CHECK(Count(html, "colour scale 0 to 3.00 px (TURBO, the map&#39;s largest value)") == 2);
-  CHECK(Count(html, "colour scale 0 to 4.00 px (TURBO, the map&#39;s largest value)") == 2);
+  CHECK(Count(html, "A — 0 to 3.00 px (the map&#39;s largest value)") == 2);
+  CHECK(Count(html, "B — 0 to 4.00 px (the map&#39;s largest value)") == 2);
 
   for (EntryResult& entry : results) {
     entry.config.heatmap_max = 3;
@@ -88,8 +88,7 @@ TEST_CASE(
   html = HtmlReport(BuildLeaderboard(results));
   CHECK(Count(html, kNote) == 0);
   // alt text and caption of both maps
-  CHECK(Count(html, "colour scale 0 to 3.00 px (TURBO, --heatmap-max, larger errors saturate)") ==
-        4);
+  CHECK(Count(html, "— 0 to 3.00 px (--heatmap-max; larger saturate)") == 4);
   CHECK(html.find("<span>3.00 px</span>") != std::string::npos);  // the bar's top
 
   // The same scale on different frames needs no note either way.
