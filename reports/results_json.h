@@ -17,6 +17,8 @@
 //                                  "converged", "final_msd"}],
 //                   "error_maps": [{"frame", "frame_index", "vmax", "valid_pixels" (pixels with a
 //                                   window; 0: all black), "file"}]}]}
+// "frames_per_h" counts the frames with a defined EPE per h, also in a region whose SSME is nulled
+// (coverage, not modelled): it tells how much data the null hides.
 // A null always has a "<field>_reason" string beside it; numbers are finite (see
 // benchmark/result_json.h for the number formatting).
 
