@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <map>
 
+#include "core/error.h"
+
 namespace ssme {
 
 std::vector<std::string> TableRegionOrder(const std::vector<std::string>& regions) {
@@ -42,7 +44,13 @@ TableLayout BuildTableLayout(const Leaderboard& board) {
   std::map<std::string, std::map<std::string, const EntryResult*>> cells;
   auto place = [&](const std::string& key, const EntryResult* entry) {
     if (!cells.count(key)) keys.push_back(key);
-    cells[key].emplace(entry->method.category, entry);
+    const auto [it, inserted] = cells[key].emplace(entry->method.category, entry);
+    if (!inserted) {  // e.g. a method that is itself named "<name> (smoothed)"
+      throw InputError(
+          fmt::format("entries \"{}\" and \"{}\" would share the table row \"{}\" in "
+                      "category \"{}\"; rename one method",
+                      it->second->method.id, entry->method.id, key, entry->method.category));
+    }
   };
   for (bool smoothed : {false, true}) {
     for (const LeaderboardRow& row : board.rows) {

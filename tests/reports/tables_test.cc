@@ -4,6 +4,7 @@
 #include <map>
 #include <sstream>
 
+#include "core/error.h"
 #include "sample_results.h"
 
 using namespace ssme;
@@ -111,6 +112,9 @@ TEST_CASE("A sequence method's smoothed entry gets a row of its own") {
   CHECK(rows["Seq (smoothed)"][6] == "-");
   CHECK(rows["Img"][6] == "**3.00**");
   CHECK(rows["Img"][16] == "2.50");  // the single-image method's smoothed entry shares its row
+  // A method that is itself named "Seq (smoothed)" would share that row's cell: refused.
+  results.push_back(SampleEntry("Seq (smoothed)", "other", "sequence", 1.0, 1.0));
+  CHECK_THROWS_AS(MarkdownTable(BuildLeaderboard(results)), InputError);
 }
 
 TEST_CASE("Values over fewer than all sequences are marked in every table") {
