@@ -8,3 +8,9 @@ ssme_add_test(metrics_error_map_test SOURCES ${CMAKE_CURRENT_LIST_DIR}/error_map
 ssme_add_test(metrics_ssme_test
               SOURCES ${CMAKE_CURRENT_LIST_DIR}/ssme_test.cc ${CMAKE_CURRENT_LIST_DIR}/ssme_reference.cc
               DEPS ${SSME_TEST_DEPS_metrics})
+
+# Likewise the brute-force evaluation of SPEC 3 (chamfer_reference.cc) with the CD tests.
+ssme_add_test(metrics_chamfer_test
+              SOURCES ${CMAKE_CURRENT_LIST_DIR}/chamfer_test.cc
+                      ${CMAKE_CURRENT_LIST_DIR}/chamfer_reference.cc
+              DEPS ${SSME_TEST_DEPS_metrics})

@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "grid_triangles.h"
 #include "metrics/ssme.h"
 
 // Part of metrics_ssme_test (tests/metrics/extra.cmake); its own namespace keeps its helpers
@@ -43,18 +44,7 @@ Surface MakeSurface(int nx, int ny, double x0, double x1, double y0, double y1, 
       s.local.emplace_back(x0 + (x1 - x0) * i / (nx - 1), y0 + (y1 - y0) * j / (ny - 1));
     }
   }
-  for (int j = 0; j + 1 < ny; ++j) {
-    for (int i = 0; i + 1 < nx; ++i) {
-      const uint32_t a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
-      if (flip) {
-        s.tris.push_back({a, b, c});
-        s.tris.push_back({b, d, c});
-      } else {
-        s.tris.push_back({a, b, d});
-        s.tris.push_back({a, d, c});
-      }
-    }
-  }
+  s.tris = test::GridTriangles(nx, ny, flip);
   return s;
 }
 
