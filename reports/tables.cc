@@ -170,6 +170,13 @@ std::string LatexEscape(const std::string& text) {
       case '>':
         out += "\\textgreater{}";
         break;
+      // Typed as is, LaTeX's default OT1 fonts print these as an em dash and a closing quote.
+      case '|':
+        out += "\\textbar{}";
+        break;
+      case '"':
+        out += "\\textquotedbl{}";
+        break;
       default:
         if (static_cast<unsigned char>(c) >= 0x20) out += c;
     }

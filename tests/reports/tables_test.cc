@@ -189,4 +189,5 @@ TEST_CASE("LaTeX table: multicolumn block headers, escaped names, bold best") {
 TEST_CASE("Escaping of table text") {
   CHECK(MarkdownEscape("a|b_<c>\n") == "a\\|b\\_\\<c\\> ");
   CHECK(LatexEscape("\\^~#$") == "\\textbackslash{}\\textasciicircum{}\\textasciitilde{}\\#\\$");
+  CHECK(LatexEscape("a|\"b\"") == "a\\textbar{}\\textquotedbl{}b\\textquotedbl{}");
 }
