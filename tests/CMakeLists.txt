@@ -51,6 +51,7 @@ set_tests_properties(synthetic_behaviour_test PROPERTIES COST 19)
 set_tests_properties(reliability_bad_inputs PROPERTIES COST 100)
 set_tests_properties(synthetic_generator_test PROPERTIES COST 60)
 set_tests_properties(e2e_cli_test PROPERTIES COST 48)
+set_tests_properties(metrics_chamfer_test PROPERTIES COST 46)  # the SPEC 3 brute-force reference
 set_tests_properties(reliability_determinism PROPERTIES COST 28)
 set_tests_properties(reliability_limits_test PROPERTIES COST 20)
 set_tests_properties(e2e_html_browser_test PROPERTIES COST 8)
