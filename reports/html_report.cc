@@ -71,7 +71,8 @@ std::string LeaderboardTable(const Leaderboard& board) {
         HtmlEscape(Label(entry)), HtmlEscape(entry.method.id), HtmlEscape(entry.method.category));
     const size_t sequences = entry.sequences.size();
     // A value over fewer than all sequences carries the tables' mark, with the count.
-    auto partial_cell = [&](double value, size_t used) {
+    auto partial_cell = [&](double value, const RegionResult& region, bool cd) {
+      const size_t used = SequencesAveraged(region, cd);
       if (used >= sequences) return NumberCell(value);
       return fmt::format("<td data-v=\"{}\" title=\"{} of {} sequences: {}\">{}{}</td>",
                          FiniteNumber(value, "cell").dump(), used, sequences,
@@ -79,12 +80,12 @@ std::string LeaderboardTable(const Leaderboard& board) {
     };
     for (const std::string& name : regions) {
       const RegionResult* region = FindRegion(entry, name);
-      out += region && region->ssme ? partial_cell(*region->ssme, region->sequences_used)
+      out += region && region->ssme ? partial_cell(*region->ssme, *region, false)
                                     : NullCell(region ? region->ssme_reason : "no such region");
     }
     for (const std::string& name : regions) {
       const RegionResult* region = FindRegion(entry, name);
-      out += region && region->cd ? partial_cell(region->cd->mean, region->cd->count)
+      out += region && region->cd ? partial_cell(region->cd->mean, *region, true)
                                   : NullCell(region ? region->cd_reason : "no such region");
     }
     const RegionResult* face = FindRegion(entry, board.rank_region);

@@ -71,16 +71,13 @@ TableLayout BuildTableLayout(const Leaderboard& board) {
       auto it = cells[key].find(column.category);
       if (it != cells[key].end()) {
         if (const RegionResult* region = FindRegion(*it->second, column.region)) {
-          const size_t sequences = it->second->sequences.size();
           if (column.is_cd) {
-            if (region->cd) {
-              value = region->cd->mean;
-              partial = region->cd->count < sequences;
-            }
+            if (region->cd) value = region->cd->mean;
           } else {
             value = region->ssme;
-            partial = value && static_cast<size_t>(region->sequences_used) < sequences;
           }
+          partial =
+              value && SequencesAveraged(*region, column.is_cd) < it->second->sequences.size();
         }
       }
       row.cells.push_back(value ? fmt::format("{:.2f}", *value) : "-");
@@ -104,6 +101,11 @@ TableLayout BuildTableLayout(const Leaderboard& board) {
     }
   }
   return layout;
+}
+
+size_t SequencesAveraged(const RegionResult& region, bool cd) {
+  if (cd) return region.cd ? region.cd->count : 0;
+  return region.ssme ? static_cast<size_t>(region.sequences_used) : 0;
 }
 
 bool AnyPartial(const TableLayout& layout) {

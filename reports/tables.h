@@ -41,6 +41,10 @@ struct TableLayout {
 TableLayout BuildTableLayout(const Leaderboard& leaderboard);
 bool AnyPartial(const TableLayout& layout);
 
+// How many sequences a summary value averages: its CD's (cd) or its SSME's. The tables mark a
+// value when this is below the entry's sequence count.
+size_t SequencesAveraged(const RegionResult& region, bool cd);
+
 // What the mark on a partial value means (Markdown and HTML; LaTeX writes $^\dagger$).
 inline constexpr const char* kPartialMark = "†";
 inline constexpr const char* kPartialNote =

@@ -13,6 +13,21 @@ size_t Count(const std::string& text, const std::string& what) {
   for (size_t pos = text.find(what); pos != std::string::npos; pos = text.find(what, pos + 1)) ++n;
   return n;
 }
+
+// Entries A and B, each with a map of `frame` (PNG bytes "PNG") on the scale [0, vmax_a / vmax_b].
+std::vector<EntryResult> TwoEntriesWithMaps(const std::string& frame, double vmax_a,
+                                            double vmax_b) {
+  std::vector<EntryResult> results = {SampleEntry("A", "a", "single-image", 2.0, 1.0),
+                                      SampleEntry("B", "b", "single-image", 1.0, 1.0)};
+  ErrorMapImage map;
+  map.frame = frame;
+  map.png = "PNG";
+  map.vmax = vmax_a;
+  results[0].sequences[0].error_maps = {map};
+  map.vmax = vmax_b;
+  results[1].sequences[0].error_maps = {map};
+  return results;
+}
 }  // namespace
 
 TEST_CASE("HTML escaping") {
@@ -62,15 +77,7 @@ TEST_CASE("The report escapes every input string and contains table rows and cur
 
 TEST_CASE(
     "Error maps: one block per frame, the caption states the scale, mixed scales are flagged") {
-  std::vector<EntryResult> results = {SampleEntry("A", "a", "single-image", 2.0, 1.0),
-                                      SampleEntry("B", "b", "single-image", 1.0, 1.0)};
-  ErrorMapImage map;
-  map.frame = "000000";
-  map.png = "PNG";
-  map.vmax = 3;
-  results[0].sequences[0].error_maps = {map};
-  map.vmax = 4;
-  results[1].sequences[0].error_maps = {map};
+  std::vector<EntryResult> results = TwoEntriesWithMaps("000000", 3, 4);
   const std::string kNote = "do not share one colour scale";
   std::string html = HtmlReport(BuildLeaderboard(results));
   CHECK(Count(html, kNote) == 1);
@@ -100,17 +107,10 @@ TEST_CASE(
 }
 
 TEST_CASE("Error maps: an all-black map is said to be one and sets no scale") {
-  std::vector<EntryResult> results = {SampleEntry("A", "a", "single-image", 2.0, 1.0),
-                                      SampleEntry("B", "b", "single-image", 1.0, 1.0)};
-  ErrorMapImage map;
-  map.frame = "000009";
-  map.png = "PNG";
-  map.vmax = 2;
-  map.valid_pixels = 100;
-  results[0].sequences[0].error_maps = {map};
-  map.vmax = 1;  // OwnErrorMapScale's placeholder
-  map.valid_pixels = 0;
-  results[1].sequences[0].error_maps = {map};
+  // B's map has no valid pixel; its vmax 1 is OwnErrorMapScale's placeholder.
+  std::vector<EntryResult> results = TwoEntriesWithMaps("000009", 2, 1);
+  results[0].sequences[0].error_maps[0].valid_pixels = 100;
+  results[1].sequences[0].error_maps[0].valid_pixels = 0;
   const std::string html = HtmlReport(BuildLeaderboard(results));
   CHECK(Count(html, "do not share one colour scale") == 0);
   CHECK(html.find("<span>2.00 px</span>") != std::string::npos);
