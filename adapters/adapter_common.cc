@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
 #include "core/error.h"
 
@@ -138,6 +139,14 @@ PinholeCamera HrnCamera(double focal, double center, double camera_distance, dou
   crop.cy = crop_size - 1 - center;
   crop.cam_from_world.rotation = Eigen::Vector3d(1, -1, -1).asDiagonal();
   crop.cam_from_world.translation = Eigen::Vector3d(0, 0, camera_distance);
+  // Checked before the crop transform composes it, which would turn an overflow into a
+  // misleading complaint about the transform.
+  if (const std::string problem = CameraRangeProblem(crop); !problem.empty()) {
+    throw InputError(
+        fmt::format("{}: the crop camera of focal, center, camera_distance and "
+                    "crop_size is out of range: {} (protocol 1.6)",
+                    where, problem));
+  }
   CheckAffine(tform, where);
   return TransformPixels(crop, tform.inverse(), where);
 }
@@ -152,6 +161,14 @@ MeshFrame PerFrameCameraConverter::Convert(std::vector<Eigen::Vector3f> vertices
   const auto it = cameras_.find(frame);
   if (it == cameras_.end()) {
     throw InputError(fmt::format("{}: frame {} has no entry in {}", file, frame, side_file_));
+  }
+  // Cameras composed from the side file's numbers (a DECA scale, an HRN focal length) can leave
+  // the range of finite flows although every number read was finite.
+  if (const std::string problem = CameraRangeProblem(it->second); !problem.empty()) {
+    throw InputError(
+        fmt::format("{}: frame {}: the camera made from its entry is out of range: {} "
+                    "(protocol 1.6)",
+                    side_file_, frame, problem));
   }
   if (vertex_scale_ != 1) {
     for (Eigen::Vector3f& v : vertices) v = (vertex_scale_ * v.cast<double>()).cast<float>();
@@ -188,6 +205,19 @@ const nlohmann::ordered_json& FrameEntry(const nlohmann::ordered_json& frames,
                                  frame, noun, path, frame, fields));
   }
   return *it;
+}
+
+std::vector<std::string> SplitWhitespace(const std::string& line) {
+  std::vector<std::string> tokens;
+  std::istringstream in(line);
+  std::string token;
+  while (in >> token) tokens.push_back(token);
+  return tokens;
+}
+
+bool IsFile(const std::filesystem::path& path) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec);
 }
 
 }  // namespace adapter_internal

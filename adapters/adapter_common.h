@@ -2,9 +2,10 @@
 
 // Internals shared by the adapters (not part of the public adapter API): JSON number helpers, the
 // per-adapter frame converters and the pixel-grid folding every adapter uses to express its camera
-// in GT pixels (SPEC 5).
+// in GT pixels (protocol 5).
 
 #include <Eigen/Core>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -48,13 +49,6 @@ void CheckAffine(const Eigen::Matrix3d& transform, const std::string& where);
 // rotation + per-axis scale + translation, as the similarity crops of HRN / DECA are.
 PinholeCamera TransformPixels(const PinholeCamera& camera, const Eigen::Matrix3d& pixel_transform,
                               const std::string& where);
-
-// The ortho_crop camera (SPEC 5) of cam [s, tx, ty], tform (original -> crop pixels), crop_size and
-// prescale: (u, v, depth) = A X + b with
-//   (u, v) = (M c + m) / prescale, [M m] = inv(tform), c = (crop_size / 2) (s (X + tx) + 1,
-//   1 - s (Y + ty)), depth = -s Z.
-OrthographicCamera OrthoCropCamera(double s, double tx, double ty, const Eigen::Matrix3d& tform,
-                                   double crop_size, double prescale);
 
 // The hrn camera (docs/adapters.md): R0 = diag(1, -1, -1), t0 = (0, 0, camera_distance),
 // K_crop = [[f, 0, c], [0, f, crop_size - 1 - c], [0, 0, 1]], mapped to original pixels by
@@ -117,6 +111,12 @@ std::unique_ptr<const FrameConverter> MakeScreenConverter(const AdapterContext& 
 std::unique_ptr<const FrameConverter> MakeOrthoCropConverter(const AdapterContext& context);
 std::unique_ptr<const FrameConverter> MakeMptConverter(const AdapterContext& context);
 std::unique_ptr<const FrameConverter> MakeHrnConverter(const AdapterContext& context);
+
+// The white-space separated tokens of a line (KRT, frame_list.txt, transform files).
+std::vector<std::string> SplitWhitespace(const std::string& line);
+
+// Whether `path` is a regular file (symbolic links followed); false when it cannot be checked.
+bool IsFile(const std::filesystem::path& path);
 
 }  // namespace adapter_internal
 }  // namespace ssme

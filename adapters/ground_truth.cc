@@ -10,7 +10,9 @@
 #include <set>
 #include <sstream>
 
+#include "adapters/adapter_common.h"
 #include "core/error.h"
+#include "io/file_io.h"
 #include "io/krt.h"
 #include "io/mesh_io.h"
 #include "regions/shipped.h"
@@ -20,6 +22,13 @@ namespace ssme {
 namespace fs = std::filesystem;
 
 namespace {
+
+// Protocol 1.6: the range of the GT mesh's projected size in every frame.
+constexpr double kMinGtProjectedPixels = 1;
+constexpr double kMaxGtProjectedImages = 100;
+
+using adapter_internal::IsFile;
+using adapter_internal::SplitWhitespace;
 
 bool AllDigits(const std::string& s) {
   return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
@@ -42,20 +51,19 @@ void SortFrameNames(std::vector<std::string>* names) {
   });
 }
 
-std::vector<std::string> SplitWhitespace(const std::string& line) {
-  std::vector<std::string> tokens;
-  std::istringstream in(line);
-  std::string token;
-  while (in >> token) tokens.push_back(token);
-  return tokens;
-}
-
 bool ParseDouble(const std::string& token, double* value) {
   const char* begin = token.data();
   const char* end = token.data() + token.size();
   if (begin != end && *begin == '+') ++begin;
   const auto result = std::from_chars(begin, end, *value);
   return result.ec == std::errc() && result.ptr == end && std::isfinite(*value);
+}
+
+std::string JoinNames(const std::vector<std::string>& names, size_t max_shown) {
+  std::string out;
+  for (size_t i = 0; i < names.size() && i < max_shown; ++i) out += (i ? ", " : "") + names[i];
+  if (names.size() > max_shown) out += fmt::format(", ... ({} more)", names.size() - max_shown);
+  return out;
 }
 
 // Lines "<segment> <frame>" of frame_list.txt for one segment, in file order.
@@ -74,7 +82,7 @@ std::vector<std::string> ReadFrameList(const std::string& path, const std::strin
                                    line_number, tokens.size()));
     }
     if (tokens[0] != segment) continue;
-    // Frame names become file names of outputs (error maps): one safe path component (issue 8).
+    // Frame names become file names of outputs (error maps): one safe path component.
     if (const std::string reason = UnsafeFileNameReason(tokens[1]); !reason.empty()) {
       throw InputError(fmt::format("{}:{}: frame name cannot be used as a file name ({})", path,
                                    line_number, reason));
@@ -95,20 +103,23 @@ std::vector<std::string> ReadFrameList(const std::string& path, const std::strin
 struct FrameFile {
   std::string path;
   bool is_obj = false;
-  std::string transform_path;  // empty unless the head pose is applied
+  std::optional<Rigid3d> world_from_head;  // set when the head pose is applied
 };
 
 class GtFrameSource : public FrameSource {
  public:
   GtFrameSource(std::vector<std::string> names, std::vector<FrameFile> files,
                 std::vector<Triangle> triangles, std::string triangles_source, PinholeCamera camera,
-                uint32_t num_vertices)
+                uint32_t num_vertices, int width, int height, std::string camera_where)
       : names_(std::move(names)),
         files_(std::move(files)),
         triangles_(std::move(triangles)),
         triangles_source_(std::move(triangles_source)),
         camera_(camera),
-        num_vertices_(num_vertices) {}
+        num_vertices_(num_vertices),
+        width_(width),
+        height_(height),
+        camera_where_(std::move(camera_where)) {}
 
   size_t NumFrames() const override { return names_.size(); }
   bool HasFrame(size_t t) const override { return t < names_.size(); }
@@ -144,69 +155,77 @@ class GtFrameSource : public FrameSource {
         }
       }
     }
-    if (!file.transform_path.empty()) {
-      const Rigid3d world_from_head = ReadHeadPose(file.transform_path);
+    if (file.world_from_head) {
       for (Eigen::Vector3f& v : frame.vertices) {
-        v = (world_from_head * v.cast<double>()).cast<float>();
+        v = (*file.world_from_head * v.cast<double>()).cast<float>();
       }
     }
+    CheckProjectedSize(frame, t);
     return frame;
   }
 
  private:
+  // Protocol 1.6: the GT camera must show the GT mesh at a measurable size, neither sub-pixel nor
+  // beyond 100 times the image (a focal length off by powers of ten, a mesh in the wrong units):
+  // else every prediction would be scored against a meaningless GT flow. Vertices behind the
+  // camera are left out; a frame with none in front is left to the coverage rule of 2.8.
+  void CheckProjectedSize(const MeshFrame& frame, size_t t) const {
+    Eigen::AlignedBox2d box;
+    for (const Eigen::Vector3f& v : frame.vertices) {
+      Eigen::Vector2d pixel;
+      if (camera_.Project(v.cast<double>(), &pixel)) box.extend(pixel);
+    }
+    if (box.isEmpty()) return;
+    const double size = box.sizes().maxCoeff();
+    const double image = std::max(width_, height_);
+    if (!(size >= kMinGtProjectedPixels && size <= kMaxGtProjectedImages * image)) {
+      throw InputError(fmt::format(
+          "{}: frame {} ({}): the camera shows the GT mesh {:.4g} px across in a {}x{} image; "
+          "it must be between {} px and {} times the image's larger side (protocol 1.6): check "
+          "the KRT intrinsics, benchmark.json image_size and the mesh units",
+          camera_where_, names_[t], files_[t].path, size, width_, height_, kMinGtProjectedPixels,
+          kMaxGtProjectedImages));
+    }
+  }
+
   std::vector<std::string> names_;
   std::vector<FrameFile> files_;
   std::vector<Triangle> triangles_;
   std::string triangles_source_;
   PinholeCamera camera_;
   uint32_t num_vertices_;
+  int width_, height_;
+  std::string camera_where_;  // the sequence and its KRT camera, for messages
 };
 
-bool IsFile(const fs::path& path) {
-  std::error_code ec;
-  return fs::is_regular_file(path, ec);
-}
-
-GtSequence LoadSequence(const std::string& dir, const std::string& benchmark_path,
-                        const SequenceSpec& spec, size_t index, const Topology& topology,
-                        bool apply_head_pose,
-                        std::map<std::string, std::vector<KrtCamera>>* krt_cache) {
-  const std::string where =
-      fmt::format("{}: sequences[{}] (\"{}\")", benchmark_path, index, spec.id);
-  const fs::path subject_dir = fs::path(dir) / spec.subject;
-  std::error_code ec;
-  if (!fs::is_directory(subject_dir, ec)) {
-    throw InputError(
-        fmt::format("{}: subject folder {} does not exist", where, subject_dir.string()));
-  }
+// The KRT camera named by the sequence (DIR/<subject>/KRT, each file read once per run).
+PinholeCamera FindCamera(const fs::path& subject_dir, const SequenceSpec& definition,
+                         const std::string& where,
+                         std::map<std::string, std::vector<KrtCamera>>* krt_cache) {
   const std::string krt_path = (subject_dir / "KRT").string();
   auto cached = krt_cache->find(krt_path);
   if (cached == krt_cache->end()) {
     if (!IsFile(krt_path)) throw InputError(fmt::format("{}: {} does not exist", where, krt_path));
     cached = krt_cache->emplace(krt_path, ReadKrt(krt_path)).first;
   }
-  GtSequence sequence;
-  sequence.spec = spec;
-  bool found = false;
   std::string names;
   for (const KrtCamera& camera : cached->second) {
-    if (camera.name == spec.camera) {
-      sequence.camera = camera.camera;
-      found = true;
-    }
+    if (camera.name == definition.camera) return camera.camera;
     names += (names.empty() ? "" : ", ") + camera.name;
   }
-  if (!found) {
-    throw InputError(fmt::format("{}: camera \"{}\" is not in {} (cameras: {})", where, spec.camera,
-                                 krt_path, names));
-  }
+  throw InputError(fmt::format("{}: camera \"{}\" is not in {} (cameras: {})", where,
+                               definition.camera, krt_path, names));
+}
 
-  const fs::path mesh_dir = subject_dir / "tracked_mesh" / spec.segment;
+// Mesh files of a segment folder: stem -> (has .obj, has .bin), sorted by stem.
+using MeshFiles = std::map<std::string, std::pair<bool, bool>>;
+
+MeshFiles ListMeshFiles(const fs::path& mesh_dir, const std::string& where) {
+  std::error_code ec;
   if (!fs::is_directory(mesh_dir, ec)) {
     throw InputError(fmt::format("{}: mesh folder {} does not exist", where, mesh_dir.string()));
   }
-  // Mesh files of the segment: stem -> has .obj / has .bin.
-  std::map<std::string, std::pair<bool, bool>> mesh_files;
+  MeshFiles mesh_files;
   for (const auto& entry : fs::directory_iterator(mesh_dir, ec)) {
     if (!entry.is_regular_file(ec)) continue;
     const std::string ext = entry.path().extension().string();
@@ -219,32 +238,50 @@ GtSequence LoadSequence(const std::string& dir, const std::string& benchmark_pat
     if (ext == ".obj") mesh_files[stem].first = true;
     if (ext == ".bin") mesh_files[stem].second = true;
   }
-  if (ec)
+  if (ec) {
     throw InputError(fmt::format("{}: cannot list {}: {}", where, mesh_dir.string(), ec.message()));
+  }
+  return mesh_files;
+}
 
-  std::vector<std::string> frames = spec.frames;
-  if (frames.empty()) {
-    const fs::path frame_list = subject_dir / "frame_list.txt";
-    if (IsFile(frame_list)) frames = ReadFrameList(frame_list.string(), spec.segment);
-  } else {
+// The frame list of protocol 5.4; `source` receives the file or folder it came from.
+std::vector<std::string> ListFrames(const SequenceSpec& definition, const fs::path& subject_dir,
+                                    const fs::path& mesh_dir, const MeshFiles& mesh_files,
+                                    const std::string& benchmark_frames, const std::string& where,
+                                    std::string* source) {
+  std::vector<std::string> frames = definition.frames;
+  if (!frames.empty()) {
     std::set<std::string> seen;
     for (const std::string& frame : frames) {
       if (!seen.insert(frame).second) {
         throw InputError(fmt::format("{}: frame \"{}\" is listed twice", where, frame));
       }
     }
+    *source = benchmark_frames;
+    return frames;
+  }
+  const fs::path frame_list = subject_dir / "frame_list.txt";
+  if (IsFile(frame_list)) {
+    frames = ReadFrameList(frame_list.string(), definition.segment);
+    *source = frame_list.string();
   }
   if (frames.empty()) {
     for (const auto& [stem, kinds] : mesh_files) frames.push_back(stem);
     SortFrameNames(&frames);
+    *source = mesh_dir.string();
   }
   if (frames.empty()) {
     throw InputError(
         fmt::format("{}: no frames: {} has no .obj or .bin meshes", where, mesh_dir.string()));
   }
+  return frames;
+}
 
+// The mesh file of every frame (the .obj when a frame has both).
+std::vector<FrameFile> FrameMeshFiles(const std::vector<std::string>& frames,
+                                      const fs::path& mesh_dir, const MeshFiles& mesh_files,
+                                      const std::string& where) {
   std::vector<FrameFile> files(frames.size());
-  bool all_obj = true;
   for (size_t t = 0; t < frames.size(); ++t) {
     const auto it = mesh_files.find(frames[t]);
     if (it == mesh_files.end()) {
@@ -253,28 +290,55 @@ GtSequence LoadSequence(const std::string& dir, const std::string& benchmark_pat
     }
     files[t].is_obj = it->second.first;
     files[t].path = (mesh_dir / (frames[t] + (files[t].is_obj ? ".obj" : ".bin"))).string();
-    all_obj = all_obj && files[t].is_obj;
-    if (apply_head_pose) {
-      files[t].transform_path = (mesh_dir / (frames[t] + "_transform.txt")).string();
-      if (!IsFile(files[t].transform_path)) {
-        throw InputError(
-            fmt::format("{}: frame {}: head pose {} does not exist (apply_head_pose "
-                        "is on)",
-                        where, frames[t], files[t].transform_path));
-      }
-    }
-    sequence.mesh_paths.push_back(files[t].path);
   }
+  return files;
+}
 
-  // The shared triangle list (SPEC 5: .bin meshes take the topology's, else the first .obj's).
+// The head pose rule of protocol 5.5: reads the transforms into `files` when they are applied.
+void AttachHeadPoses(const std::vector<std::string>& frames, const fs::path& mesh_dir,
+                     std::optional<bool> apply_head_pose, const std::string& where,
+                     std::vector<FrameFile>* files, GtSequence* sequence) {
+  std::vector<std::string> paths(frames.size());
+  std::vector<std::string> without;
+  for (size_t t = 0; t < frames.size(); ++t) {
+    paths[t] = (mesh_dir / (frames[t] + "_transform.txt")).string();
+    if (!IsFile(paths[t])) without.push_back(frames[t]);
+  }
+  sequence->head_pose_files = frames.size() - without.size();
+  if (apply_head_pose == false) return;
+  if (apply_head_pose == true && !without.empty()) {
+    const size_t t = std::find(frames.begin(), frames.end(), without[0]) - frames.begin();
+    throw InputError(fmt::format(
+        "{}: frame {}: head pose {} does not exist (apply_head_pose is true; {} of {} frames have "
+        "no transform file)",
+        where, frames[t], paths[t], without.size(), frames.size()));
+  }
+  if (without.size() == frames.size()) return;
+  if (!without.empty()) {
+    throw InputError(fmt::format(
+        "{}: {} of {} frames have no head pose <frame>_transform.txt in {} while the others have "
+        "one: {}; give every frame a transform file or none, or set \"options\": "
+        "{{\"apply_head_pose\": false}} in benchmark.json (protocol 5.5)",
+        where, without.size(), frames.size(), mesh_dir.string(), JoinNames(without, 5)));
+  }
+  for (size_t t = 0; t < frames.size(); ++t) (*files)[t].world_from_head = ReadHeadPose(paths[t]);
+  sequence->head_pose_applied = true;
+  sequence->head_pose_paths = std::move(paths);
+}
+
+// The shared triangle list (protocol 5.1: .bin meshes take the topology's, else the first .obj's).
+std::vector<Triangle> SharedTriangles(const std::vector<FrameFile>& files, const fs::path& mesh_dir,
+                                      const MeshFiles& mesh_files, const Topology& topology,
+                                      const std::string& where, std::string* triangles_source) {
+  const bool all_obj =
+      std::all_of(files.begin(), files.end(), [](const FrameFile& f) { return f.is_obj; });
   std::vector<Triangle> triangles;
-  std::string triangles_source;
   std::string first_obj;
   if (all_obj) {
     first_obj = files[0].path;
   } else if (topology.triangles) {
     triangles = *topology.triangles;
-    triangles_source = "the GT topology's \"triangles\"";
+    *triangles_source = "the GT topology's \"triangles\"";
   } else {
     for (const auto& [stem, kinds] : mesh_files) {
       if (kinds.first) {
@@ -296,18 +360,112 @@ GtSequence LoadSequence(const std::string& dir, const std::string& benchmark_pat
                                    mesh.NumVertices(), topology.num_vertices));
     }
     triangles = std::move(mesh.triangles);
-    triangles_source = first_obj;
+    *triangles_source = first_obj;
   }
-  if (triangles.empty())
-    throw InputError(fmt::format("{}: no triangles ({})", where, triangles_source));
-  sequence.spec.frames = frames;
-  sequence.source =
-      std::make_shared<GtFrameSource>(frames, std::move(files), std::move(triangles),
-                                      triangles_source, sequence.camera, topology.num_vertices);
+  if (triangles.empty()) {
+    throw InputError(fmt::format("{}: no triangles ({})", where, *triangles_source));
+  }
+  return triangles;
+}
+
+GtSequence LoadSequence(const std::string& dir, const std::string& benchmark_path,
+                        const SequenceSpec& definition, size_t index, const Topology& topology,
+                        int width, int height, std::optional<bool> apply_head_pose,
+                        std::map<std::string, std::vector<KrtCamera>>* krt_cache) {
+  const std::string where =
+      fmt::format("{}: sequences[{}] (\"{}\")", benchmark_path, index, definition.id);
+  const fs::path subject_dir = fs::path(dir) / definition.subject;
+  std::error_code ec;
+  if (!fs::is_directory(subject_dir, ec)) {
+    throw InputError(
+        fmt::format("{}: subject folder {} does not exist", where, subject_dir.string()));
+  }
+  GtSequence sequence;
+  sequence.definition = definition;
+  sequence.camera = FindCamera(subject_dir, definition, where, krt_cache);
+
+  const fs::path mesh_dir = subject_dir / "tracked_mesh" / definition.segment;
+  const MeshFiles mesh_files = ListMeshFiles(mesh_dir, where);
+  const std::vector<std::string> frames =
+      ListFrames(definition, subject_dir, mesh_dir, mesh_files,
+                 fmt::format("{}: sequences[{}].frames", benchmark_path, index), where,
+                 &sequence.frames_source);
+  std::vector<FrameFile> files = FrameMeshFiles(frames, mesh_dir, mesh_files, where);
+  for (const FrameFile& file : files) sequence.mesh_paths.push_back(file.path);
+  AttachHeadPoses(frames, mesh_dir, apply_head_pose, where, &files, &sequence);
+  std::string triangles_source;
+  std::vector<Triangle> triangles =
+      SharedTriangles(files, mesh_dir, mesh_files, topology, where, &triangles_source);
+
+  sequence.definition.frames = frames;
+  sequence.spacing = ComputeFrameSpacing(frames);
+  sequence.source = std::make_shared<GtFrameSource>(
+      frames, std::move(files), std::move(triangles), triangles_source, sequence.camera,
+      topology.num_vertices, width, height,
+      fmt::format("{}: camera \"{}\" of {}", where, definition.camera,
+                  (subject_dir / "KRT").string()));
   return sequence;
 }
 
+// benchmark.json "options" (protocol 5.3): only apply_head_pose, a boolean.
+std::optional<bool> HeadPoseOption(const BenchmarkSpec& definition,
+                                   const std::string& benchmark_path) {
+  std::optional<bool> apply_head_pose;
+  if (definition.options.is_object()) {
+    for (const auto& [key, value] : definition.options.items()) {
+      if (key != "apply_head_pose") {
+        throw InputError(
+            fmt::format("{}: options.{} is unknown (valid: apply_head_pose)", benchmark_path, key));
+      }
+      if (!value.is_boolean()) {
+        throw InputError(
+            fmt::format("{}: options.apply_head_pose must be true or false", benchmark_path));
+      }
+      apply_head_pose = value.get<bool>();
+    }
+  } else if (!definition.options.is_null()) {
+    throw InputError(fmt::format("{}: \"options\" must be an object", benchmark_path));
+  }
+  return apply_head_pose;
+}
+
+// The value of a digit name with at most 18 significant digits (so that differences fit).
+std::optional<int64_t> FrameNumber(const std::string& name) {
+  if (!AllDigits(name)) return std::nullopt;
+  const size_t first = name.find_first_not_of('0');
+  if (first != std::string::npos && name.size() - first > 18) return std::nullopt;
+  int64_t value = 0;
+  for (char c : name) value = 10 * value + (c - '0');
+  return value;
+}
+
 }  // namespace
+
+FrameSpacing ComputeFrameSpacing(const std::vector<std::string>& frames) {
+  FrameSpacing spacing;
+  if (frames.size() < 2) return spacing;
+  std::vector<int64_t> numbers;
+  for (const std::string& frame : frames) {
+    const std::optional<int64_t> number = FrameNumber(frame);
+    if (!number) return spacing;
+    numbers.push_back(*number);
+  }
+  std::vector<int64_t> steps(numbers.size() - 1);
+  for (size_t k = 0; k + 1 < numbers.size(); ++k) steps[k] = numbers[k + 1] - numbers[k];
+  std::vector<int64_t> sorted = steps;
+  const size_t middle = (sorted.size() - 1) / 2;  // the lower middle value for an even count
+  std::nth_element(sorted.begin(), sorted.begin() + middle, sorted.end());
+  spacing.step = sorted[middle];
+  for (size_t k = 0; k < steps.size(); ++k) {
+    if (steps[k] != *spacing.step) spacing.gaps.push_back({frames[k], frames[k + 1], steps[k]});
+  }
+  return spacing;
+}
+
+std::string FrameGapWarning(const FrameGap& gap, int64_t usual_step) {
+  return fmt::format("frame gap: {} -> {} is a step of {}, the usual step is {}", gap.from, gap.to,
+                     gap.step, usual_step);
+}
 
 Rigid3d ReadHeadPose(const std::string& path) {
   const std::string text = ReadFileToString(path, size_t{1} << 20);
@@ -363,43 +521,30 @@ GtDataset LoadGroundTruth(const std::string& dir, const GtOptions& options) {
   if (!IsFile(benchmark_path)) {
     throw InputError(
         fmt::format("{}: benchmark.json does not exist (the GT folder must hold "
-                    "benchmark.json, SPEC 5)",
+                    "benchmark.json, protocol 5)",
                     benchmark_path));
   }
-  dataset.spec = ReadBenchmarkJson(benchmark_path);
-  if (dataset.spec.width <= 0 || dataset.spec.height <= 0) {
+  dataset.definition = ReadBenchmarkJson(benchmark_path);
+  if (dataset.definition.width <= 0 || dataset.definition.height <= 0) {
     throw InputError(fmt::format("{}: image_size must be two positive integers", benchmark_path));
   }
-  bool apply_head_pose = options.apply_head_pose;
-  if (dataset.spec.options.is_object()) {
-    for (const auto& [key, value] : dataset.spec.options.items()) {
-      if (key != "apply_head_pose") {
-        throw InputError(
-            fmt::format("{}: options.{} is unknown (valid: apply_head_pose)", benchmark_path, key));
-      }
-      if (!value.is_boolean()) {
-        throw InputError(
-            fmt::format("{}: options.apply_head_pose must be true or false", benchmark_path));
-      }
-      apply_head_pose = apply_head_pose || value.get<bool>();
-    }
-  } else if (!dataset.spec.options.is_null()) {
-    throw InputError(fmt::format("{}: \"options\" must be an object", benchmark_path));
-  }
-  dataset.topology = LoadTopology(dataset.spec.topology, dir, benchmark_path);
-  if (dataset.spec.sequences.empty()) {
+  std::optional<bool> apply_head_pose = HeadPoseOption(dataset.definition, benchmark_path);
+  if (options.apply_head_pose) apply_head_pose = options.apply_head_pose;
+  dataset.topology = LoadTopology(dataset.definition.topology, dir, benchmark_path);
+  if (dataset.definition.sequences.empty()) {
     throw InputError(fmt::format("{}: \"sequences\" is empty", benchmark_path));
   }
   std::set<std::string> ids;
   std::map<std::string, std::vector<KrtCamera>> krt_cache;
-  for (size_t i = 0; i < dataset.spec.sequences.size(); ++i) {
-    const SequenceSpec& spec = dataset.spec.sequences[i];
-    if (!ids.insert(spec.id).second) {
-      throw InputError(
-          fmt::format("{}: sequences[{}]: id \"{}\" is used twice", benchmark_path, i, spec.id));
+  for (size_t i = 0; i < dataset.definition.sequences.size(); ++i) {
+    const SequenceSpec& definition = dataset.definition.sequences[i];
+    if (!ids.insert(definition.id).second) {
+      throw InputError(fmt::format("{}: sequences[{}]: id \"{}\" is used twice", benchmark_path, i,
+                                   definition.id));
     }
-    dataset.sequences.push_back(
-        LoadSequence(dir, benchmark_path, spec, i, dataset.topology, apply_head_pose, &krt_cache));
+    dataset.sequences.push_back(LoadSequence(dir, benchmark_path, definition, i, dataset.topology,
+                                             dataset.definition.width, dataset.definition.height,
+                                             apply_head_pose, &krt_cache));
   }
   return dataset;
 }

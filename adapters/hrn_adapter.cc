@@ -26,7 +26,7 @@ double PositiveMember(const nlohmann::ordered_json& json, const std::string& key
 
 std::unique_ptr<const FrameConverter> MakeHrnConverter(const AdapterContext& context) {
   const std::string path = RequireSideFile(context, "hrn_cams.json", "crop transform");
-  const nlohmann::ordered_json json = ReadJsonFile(path);
+  const nlohmann::ordered_json json = ReadJsonFile(path, kMaxCameraJsonBytes);
   const double focal = PositiveMember(json, "focal", path);
   const double center = PositiveMember(json, "center", path);
   const double distance = PositiveMember(json, "camera_distance", path);
@@ -39,7 +39,7 @@ std::unique_ptr<const FrameConverter> MakeHrnConverter(const AdapterContext& con
     const Eigen::Matrix3d tform = Matrix3FromJson(Member(entry, "tform", where), where);
     cameras[frame] = HrnCamera(focal, center, distance, crop_size, tform, where);
   }
-  return std::make_unique<PerFrameCameraConverter>(std::move(cameras), "hrn_cams.json");
+  return std::make_unique<PerFrameCameraConverter>(std::move(cameras), path);
 }
 
 }  // namespace adapter_internal

@@ -15,7 +15,7 @@ namespace adapter_internal {
 
 std::unique_ptr<const FrameConverter> MakeMptConverter(const AdapterContext& context) {
   const std::string path = RequireSideFile(context, "tracker.json", "camera");
-  const nlohmann::ordered_json json = ReadJsonFile(path);
+  const nlohmann::ordered_json json = ReadJsonFile(path, kMaxCameraJsonBytes);
   const auto& options = *context.options;
   const double units =
       options.contains("units_to_mm") ? options.at("units_to_mm").get<double>() : 1;
@@ -48,7 +48,7 @@ std::unique_ptr<const FrameConverter> MakeMptConverter(const AdapterContext& con
     cameras[frame] = FoldPixelAffine(ToPinholeCamera(camera, where), sx, sy, 0.5 * sx - 0.5 + x0,
                                      0.5 * sy - 0.5 + y0);
   }
-  return std::make_unique<PerFrameCameraConverter>(std::move(cameras), "tracker.json", units);
+  return std::make_unique<PerFrameCameraConverter>(std::move(cameras), path, units);
 }
 
 }  // namespace adapter_internal

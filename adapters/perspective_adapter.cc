@@ -1,4 +1,5 @@
-// The perspective adapter (SPEC 5): FlowFace-style meshes with OpenCV cameras, the canonical form.
+// The perspective adapter (protocol 5): FlowFace-style meshes with OpenCV cameras, the canonical
+// form.
 
 #include <fmt/format.h>
 
@@ -6,6 +7,7 @@
 #include <map>
 
 #include "adapters/adapter_common.h"
+#include "adapters/camera_conventions.h"
 #include "core/error.h"
 #include "io/dataset_json.h"
 
@@ -22,21 +24,18 @@ std::unique_ptr<const FrameConverter> MakePerspectiveConverter(const AdapterCont
   if (file.camera && !file.frames.empty()) {
     throw InputError(fmt::format("{}: has both \"camera\" and \"frames\"; use one", path));
   }
-  // GT pixel u <-> prediction pixel u_p = (u + 0.5) W_p / W - 0.5 (SPEC 5), so
-  // u = (u_p + 0.5) W / W_p - 0.5: scale W / W_p, offset 0.5 W / W_p - 0.5.
-  const double sx = static_cast<double>(context.gt_width) / file.width;
-  const double sy = static_cast<double>(context.gt_height) / file.height;
   std::optional<PinholeCamera> shared;
   if (file.camera) {
-    shared = FoldPixelAffine(ToPinholeCamera(*file.camera, path + ": camera"), sx, sy,
-                             0.5 * sx - 0.5, 0.5 * sy - 0.5);
+    shared = PinholeInGtPixels(ToPinholeCamera(*file.camera, path + ": camera"), file.width,
+                               file.height, context.gt_width, context.gt_height);
   }
   std::map<std::string, Camera> cameras;
   for (const auto& [frame, mesh_file] : context.present) {
     const auto it = file.frames.find(frame);
     if (it != file.frames.end()) {
-      cameras[frame] = FoldPixelAffine(ToPinholeCamera(it->second, path + ": frames." + frame), sx,
-                                       sy, 0.5 * sx - 0.5, 0.5 * sy - 0.5);
+      cameras[frame] =
+          PinholeInGtPixels(ToPinholeCamera(it->second, path + ": frames." + frame), file.width,
+                            file.height, context.gt_width, context.gt_height);
     } else if (shared) {
       cameras[frame] = *shared;
     } else {
@@ -46,7 +45,7 @@ std::unique_ptr<const FrameConverter> MakePerspectiveConverter(const AdapterCont
                       mesh_file, frame, path, frame));
     }
   }
-  return std::make_unique<PerFrameCameraConverter>(std::move(cameras), "cameras.json");
+  return std::make_unique<PerFrameCameraConverter>(std::move(cameras), path);
 }
 
 }  // namespace adapter_internal

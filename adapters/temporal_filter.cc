@@ -137,9 +137,9 @@ class TemporalFilterSource : public FrameSource {
 }  // namespace
 
 int TemporalKernelRadius(double sigma) {
-  if (!(sigma > 0) || !std::isfinite(sigma) || sigma > 1e4) {
-    throw InputError(
-        fmt::format("temporal_sigma must be a positive number of frames (got {})", sigma));
+  if (!(sigma >= kMinTemporalSigma && sigma <= kMaxTemporalSigma)) {
+    throw InputError(fmt::format("temporal_sigma must be a number of frames in [{}, {}] (got {})",
+                                 kMinTemporalSigma, kMaxTemporalSigma, sigma));
   }
   return static_cast<int>(std::ceil(3 * sigma));
 }

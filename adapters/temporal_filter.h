@@ -1,7 +1,7 @@
 #pragma once
 
 // Temporal Gaussian filter of predicted vertices in screen space (FlowFace paper Sec. 4: the
-// "with temporal information" entries of single-image methods; SPEC 5 option "temporal_sigma").
+// "with temporal information" entries of single-image methods; protocol 5 option "temporal_sigma").
 //
 // For frame t and vertex i let s_k = (u, v, d) of vertex i at frame k under frame k's own camera:
 //   pinhole:       (u, v) = the projected (distorted) pixel, d = z_c (camera-frame depth);
@@ -28,7 +28,12 @@
 
 namespace ssme {
 
-// r = ceil(3 sigma); sigma must be > 0 and finite.
+// The range of sigma (protocol 5.7). Below 0.01 frames every weight but w_0 is under exp(-5000),
+// so the filter is the identity, and below 1e-162 2 sigma^2 underflows to 0 and w_0 = 0 / 0.
+inline constexpr double kMinTemporalSigma = 0.01;
+inline constexpr double kMaxTemporalSigma = 1e4;
+
+// r = ceil(3 sigma); sigma must be in [kMinTemporalSigma, kMaxTemporalSigma].
 int TemporalKernelRadius(double sigma);
 // Unnormalised weights w_j for j = -r..r (2r + 1 values).
 std::vector<double> TemporalKernel(double sigma);

@@ -99,7 +99,7 @@ std::vector<RegionResult> AggregateSequences(const std::vector<SequenceResult>& 
     out.coverage = sequences.empty() ? 0.0 : coverage_sum / sequences.size();
     if (cd_sequences > 0) {
       const double n = static_cast<double>(cd_sequences);
-      out.cd = CdValues{cd_mean / n, cd_median / n, cd_std / n, cd_sequences};
+      out.cd = CdStats{cd_mean / n, cd_median / n, cd_std / n, cd_sequences};
     } else {
       out.cd_reason =
           sequences.empty()

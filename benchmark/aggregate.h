@@ -1,8 +1,9 @@
 #pragma once
 
-// Aggregation over sequences (SPEC 4). Per region r:
+// Aggregation over sequences (protocol 4). Per region r:
 //   SSME_h(r)   = mean over the sequences s where SSME_h(s, r) is defined;
-//   SSME-bar(r) = mean over h = 1..N_H of the defined SSME_h(r) (SPEC 2.7: windows without a value
+//   SSME-bar(r) = mean over h = 1..N_H of the defined SSME_h(r) (protocol 2.7: windows without a
+//   value
 //                 are left out and counted in windows_used);
 //   CD mean / median / std = means over the sequences with CD of the per-sequence statistics;
 //   coverage    = mean over all sequences of the per-sequence coverage.

@@ -5,10 +5,10 @@
 #include <algorithm>
 #include <filesystem>
 
-#include "benchmark/atomic_write.h"
-#include "benchmark/result_json.h"
+#include "benchmark/result_codec.h"
 #include "core/error.h"
 #include "io/dataset_json.h"
+#include "io/file_io.h"
 #include "regions/shipped.h"
 
 namespace ssme {
@@ -71,31 +71,39 @@ std::string HashHex(const std::string& text) {
 }
 
 std::string ComputePairKey(const GtDataset& gt, size_t sequence_index, const MethodEntry& entry,
-                           const MethodInfo& method, const EvalConfig& config) {
+                           const EvalConfig& config) {
   const GtSequence& sequence = gt.sequences.at(sequence_index);
   const fs::path gt_dir(gt.dir);
   std::vector<std::string> parts;
   parts.push_back("ssme-cache/1");
   parts.push_back(ToolVersion());
-  parts.push_back(DumpJson(ConfigToJson(config), -1));
-  parts.push_back(DumpJson(MethodToJson(method), -1));
-  parts.push_back(DumpJson(entry.spec.options, -1));
+  // Without --sequences: it chooses which pairs run, not what a pair computes, so a selection
+  // reuses the records of a full run.
+  EvalConfig pair_config = config;
+  pair_config.sequence_filter.clear();
+  parts.push_back(DumpJson(ConfigToJson(pair_config), -1));
+  parts.push_back(DumpJson(MethodToJson(entry.method), -1));
+  parts.push_back(DumpJson(entry.definition.options, -1));
   parts.push_back(FileStamp(gt_dir / "benchmark.json", "gt/benchmark.json"));
-  parts.push_back(TopologyStamp(gt.spec.topology, gt.dir, "gt/topology"));
-  const std::string subject = sequence.spec.subject;
+  parts.push_back(TopologyStamp(gt.definition.topology, gt.dir, "gt/topology"));
+  const std::string subject = sequence.definition.subject;
   parts.push_back(FileStamp(gt_dir / subject / "KRT", "gt/" + subject + "/KRT"));
   parts.push_back(FileStamp(gt_dir / subject / "frame_list.txt", "gt/" + subject + "/frame_list"));
-  parts.push_back("gt/sequence:" + sequence.spec.id);
-  for (const std::string& frame : sequence.spec.frames) parts.push_back("frame:" + frame);
-  for (const std::string& mesh : sequence.mesh_paths) {
+  parts.push_back("gt/sequence:" + sequence.definition.id);
+  for (const std::string& frame : sequence.definition.frames) parts.push_back("frame:" + frame);
+  parts.push_back(sequence.head_pose_applied ? "gt/head_pose:applied" : "gt/head_pose:not applied");
+  auto gt_stamp = [&](const std::string& path) {
     std::error_code ec;
-    const fs::path relative = fs::relative(mesh, gt_dir, ec);
-    parts.push_back(FileStamp(mesh, "gt/" + (ec ? mesh : relative.generic_string())));
-  }
+    const fs::path relative = fs::relative(path, gt_dir, ec);
+    return FileStamp(path, "gt/" + (ec ? path : relative.generic_string()));
+  };
+  for (const std::string& mesh : sequence.mesh_paths) parts.push_back(gt_stamp(mesh));
+  for (const std::string& pose : sequence.head_pose_paths) parts.push_back(gt_stamp(pose));
   const fs::path method_dir(entry.dir);
   parts.push_back(FileStamp(method_dir / "method.json", "pred/method.json"));
-  parts.push_back(TopologyStamp(entry.spec.topology, entry.dir, "pred/topology"));
-  for (std::string& stamp : TreeStamps(method_dir / sequence.spec.id, "pred/" + sequence.spec.id)) {
+  parts.push_back(TopologyStamp(entry.definition.topology, entry.dir, "pred/topology"));
+  for (std::string& stamp :
+       TreeStamps(method_dir / sequence.definition.id, "pred/" + sequence.definition.id)) {
     parts.push_back(std::move(stamp));
   }
   std::string canonical;
@@ -120,13 +128,7 @@ void WriteCacheRecord(const std::string& path, const CacheRecord& record,
 std::optional<CacheRecord> ReadCacheRecord(const std::string& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return std::nullopt;
-  const std::string text = ReadWholeFile(path);
-  ordered_json json;
-  try {
-    json = ordered_json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(fmt::format("{}: not valid JSON: {}", path, e.what()));
-  }
+  const ordered_json json = ReadJsonFile(path, kMaxOutputJsonBytes);
   if (!json.is_object() || json.value("schema", "") != "ssme-cache/1") {
     throw InputError(fmt::format("{}: not an ssme-cache/1 record", path));
   }

@@ -1,6 +1,6 @@
 #pragma once
 
-// Progress of a run on stderr (issue 7.1): a one-line bar with ETA redrawn with '\r' when the
+// Progress of a run on stderr: a one-line bar with ETA redrawn with '\r' when the
 // stream is a terminal, one plain line per finished (entry, sequence) pair otherwise (logs of
 // cluster jobs), nothing with --quiet. Work is counted in GT frames, so the ETA weighs long
 // sequences more; cached pairs are counted as done but not in the rate.

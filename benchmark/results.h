@@ -1,48 +1,39 @@
 #pragma once
 
-// The benchmark's result types: per (entry, sequence) and per entry (the aggregate of SPEC 4).
+// The benchmark's result types: per (entry, sequence) and per entry (the aggregate of protocol 4).
 // They are what the runner computes, the cache stores and the reports render; reports/ turns them
-// into the files of SPEC 5 (ssme-results/1, ssme-leaderboard/1).
+// into the files of protocol 5 (ssme-results/1, ssme-leaderboard/1).
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
-namespace ssme {
+#include "adapters/prediction.h"
+#include "core/error_map.h"
+#include "core/sequence.h"
+#include "metrics/chamfer.h"
 
-// CD statistics of one region (SPEC 3.4): pooled over the vertices of all evaluated frames of a
-// sequence; in a summary, the means over sequences of those per-sequence statistics (SPEC 4).
-struct CdValues {
-  double mean = 0, median = 0, std = 0;
-  uint64_t count = 0;  // pooled vertex distances; in a summary the number of sequences averaged
-};
+namespace ssme {
 
 struct RegionResult {
   std::string name;
-  // SSME-bar_r (SPEC 2.7). Null (with ssme_reason) below min_coverage, for a region the prediction
-  // does not model, or when no window has a defined value.
+  // SSME-bar_r (protocol 2.7). Null (with ssme_reason) below min_coverage, for a region the
+  // prediction does not model, or when no window has a defined value.
   std::optional<double> ssme;
   std::string ssme_reason;
   std::vector<std::optional<double>> ssme_h;  // h = 1..N_H; N_H nulls for a nulled region
   int windows_used = 0;                       // number of h with a defined SSME_h
   // Per sequence: frames t with a defined EPE per h. Summary: sequences with a defined SSME_h.
   std::vector<int> counts_per_h;
-  double coverage = 0;     // always a number (SPEC 5)
+  double coverage = 0;     // always a number (protocol 5)
   int sequences_used = 0;  // summary only: sequences with a defined SSME-bar
-  std::optional<CdValues> cd;
+  // CD statistics (protocol 3.4): pooled over the vertices of all evaluated frames of a sequence
+  // (count: the pooled distances); in a summary, the means over the sequences with CD of those
+  // per-sequence statistics (protocol 4.1; count: the sequences averaged).
+  std::optional<CdStats> cd;
   std::string cd_reason;
-};
-
-// ICP outcome of one CD frame (SPEC 3.3): gt_from_pred = scale * rotation * x + translation.
-struct CdFrameRecord {
-  std::string frame;  // GT frame name
-  double scale = 1;
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
-  int iterations = 0;
-  bool converged = false;
-  double final_msd = 0;
 };
 
 // A rendered error map (mean over h of |f - f'| per pixel) of frame t, as PNG bytes.
@@ -56,6 +47,19 @@ struct ErrorMapImage {
   long long valid_pixels = -1;
   std::string
       file;  // path relative to the output folder, e.g. error_maps/<entry>/<seq>_<frame>.png
+  // The GT of frame t on the map's sample grid, for the report's figures (protocol 2.11,
+  // metrics/gt_render.h): its shaded render as a grey PNG with the face box as PNG text
+  // (io/error_export.h, EncodeGtRenderPng) and that box [x0, x1) x [y0, y1) of its face pixels.
+  // Kept in the cache and beside the report (figures/gt/), not in results files: "" and no box
+  // for a results file read without them.
+  std::string gt_png;
+  std::optional<PixelBox> face_box;
+};
+
+// The view direction of the sequence's camera relative to the head at the first frame, degrees
+// (protocol 8.4; benchmark/statistics.h).
+struct SequenceView {
+  double yaw = 0, pitch = 0;
 };
 
 struct SequenceResult {
@@ -63,19 +67,22 @@ struct SequenceResult {
   int num_frames = 0;
   std::vector<std::string> missing_frames;   // GT frame names without a predicted mesh
   std::vector<std::string> unmatched_files;  // predicted mesh files matching no GT frame
-  std::vector<std::string> warnings;         // adapter sanity-check warnings (docs/adapters.md)
-  std::vector<RegionResult> regions;         // in the order of EntryResult::region_names
-  std::vector<CdFrameRecord> cd_frames;
+  // Frame gap warnings of the GT (protocol 5.6), then the adapter sanity-check warnings
+  // (docs/adapters.md).
+  std::vector<std::string> warnings;
+  bool head_pose_applied = false;     // protocol 5.5
+  std::optional<int64_t> frame_step;  // protocol 5.6: the usual step of the frame numbers
+  std::vector<FrameGap> frame_gaps;   // protocol 5.6
+  std::vector<RegionResult> regions;  // in the order of EntryResult::region_names
+  // ICP outcome per evaluated CD frame (protocol 3.3); frame_name is the GT frame name, frame its
+  // index t (-1 when read back from a file, which stores the name only); no distances.
+  std::vector<CdFrameResult> cd_frames;
   std::vector<ErrorMapImage> error_maps;
-};
-
-struct MethodInfo {
-  std::string name;      // method.json "name"
-  std::string category;  // "single-image" | "sequence"
-  std::string adapter;
-  std::string folder;  // method folder name
-  std::string id;      // folder, or folder + "_smoothed"; names results/<id>.json
-  double temporal_sigma = 0;
+  // benchmark.json "segment" ("" in results written without it) and the camera's view (protocol
+  // 8.4; null with view_reason), for the breakdowns.
+  std::string segment;
+  std::optional<SequenceView> view;
+  std::string view_reason;
 };
 
 // Every option that changes a number. The thread count is not one (results do not depend on it).
@@ -90,6 +97,9 @@ struct EvalConfig {
   // Top of every error map's colour scale, pixels (--heatmap-max); 0: each map's own largest
   // value. Changes the PNGs, not a number, but it is part of the run like --heatmaps.
   double heatmap_max = 0;
+  // --sequences: the glob patterns that chose the sequences (empty: all of benchmark.json). The
+  // summary averages only those, so results of other selections do not rank together.
+  std::vector<std::string> sequence_filter;
   std::string tool_version;
 };
 
@@ -98,8 +108,9 @@ struct EntryResult {
   MethodInfo method;
   EvalConfig config;
   std::vector<std::string> region_names;  // GT topology regions, in its order
-  std::vector<RegionResult> summary;      // aggregate over sequences (SPEC 4)
+  std::vector<RegionResult> summary;      // aggregate over sequences (protocol 4)
   std::vector<SequenceResult> sequences;  // in benchmark.json order
+  std::string source;  // the results file it was read from ("" in a run); for messages
 };
 
 // Tool version written into results (the CMake project version).

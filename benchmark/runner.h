@@ -1,11 +1,12 @@
 #pragma once
 
-// The benchmark runner (issue 7): finds the method entries of --pred, matches them to the GT
-// sequences, evaluates every (entry, sequence) pair with ComputeSsme (SPEC 2) and
-// ComputeCdSequence (SPEC 3), caches each pair's result (benchmark/cache.h) and assembles the
-// per-entry results with the SPEC 4 aggregate. Rendering (JSON files, tables, HTML) is reports/'s.
+// The benchmark runner: finds the method entries of --pred, matches them to the GT
+// sequences, evaluates every (entry, sequence) pair with ComputeSsme (protocol 2) and
+// ComputeCdSequence (protocol 3), caches each pair's result (benchmark/cache.h) and assembles the
+// per-entry results with the protocol 4 aggregate. Rendering (JSON files, tables, HTML) is
+// reports/'s.
 //
-// Work split (issue 7.3): the pairs are sorted by (entry id, sequence id); shard i of N evaluates
+// Work split: the pairs are sorted by (entry id, sequence id); shard i of N evaluates
 // the pairs whose index k in that order has k mod N == i. Each run writes the plan of the whole run
 // to <out>/cache/manifest.json ("ssme-manifest/1": benchmark, config, regions, entries, pairs with
 // their cache keys), identical for every shard of one run. AssembleResults reads manifests and
@@ -22,14 +23,35 @@
 
 namespace ssme {
 
+// Files written beside the results for the --heatmaps frames (docs/cli.md "Exports"), by the
+// library's writers (io/error_export.h), into <out>/exports/<entry id>/:
+//   <sequence>_<frame>.png | .tiff | _gt.flo + _pred.flo   the error map (protocol 2.11) as a
+//       colour image on the run's scale, as 32-bit float values, and the GT and predicted flows
+//       of window (t, t + flow_h); <sequence>_<frame>.json states scale, units and files;
+//   <sequence>_<frame>_cd.ply   the GT mesh of frame t with each vertex's distance to the aligned
+//       prediction (protocol 3.4), for the frames the prediction has.
+// They change no number: neither the results, the manifest nor the cache key depend on them. A
+// cached pair whose export files are not all there is evaluated again, so that they appear.
+struct ExportOptions {
+  bool png = false, tiff = false, flo = false;
+  bool cd_ply = false;
+  int flow_h = 1;  // 1..N_H
+  bool Any() const { return png || tiff || flo || cd_ply; }
+};
+
 struct RunOptions {
   std::string gt_dir;
   std::string pred_dir;  // a folder of method folders, or one method folder (has method.json)
   std::string out_dir = "ssme_out";
-  EvalConfig config;  // tool_version is filled in by PlanRun
+  EvalConfig config;  // tool_version is filled in by PlanRun; sequence_filter by --sequences
   int threads = 0;    // 0: OpenMP default
   int shard_index = 0, shard_count = 1;
   bool quiet = false;
+  std::vector<std::string> method_globs;  // --methods: method folder names (benchmark/selection.h)
+  // Without it, a prediction folder that names no GT sequence and a sequence with no matched frame
+  // are input errors (an evaluation of nothing would rank); with it, warnings in the plan.
+  bool allow_missing = false;
+  ExportOptions exports;
 };
 
 struct PlannedPair {
@@ -44,39 +66,53 @@ struct PlannedPair {
 };
 
 struct RunPlan {
-  GtDataset gt;
-  std::vector<std::string> ignored_folders;  // subfolders of --pred without method.json
-  std::vector<MethodEntry> entries;          // sorted by id
-  std::vector<MethodInfo> methods;           // per entry
-  std::vector<std::string> region_names;     // GT topology regions
+  GtDataset gt;                               // the sequences of --sequences only
+  std::vector<std::string> ignored_folders;   // subfolders of --pred without method.json
+  std::vector<std::string> unlisted_methods;  // of those, the ones laid out like a method
+  // Before the work (PrintPlan): --windows beyond a sequence's length, and with --allow-missing the
+  // folders that name no GT sequence and the sequences without any matched frame.
+  std::vector<std::string> warnings;
+  std::vector<MethodEntry> entries;       // sorted by method.id
+  std::vector<std::string> region_names;  // GT topology regions
   EvalConfig config;
   std::vector<PlannedPair> pairs;  // sorted by (entry id, sequence id)
 };
 
-// Method folders of --pred: the folder itself if it has method.json, else its subfolders that
-// have one (sorted by name); subfolders without method.json go to `ignored`. InputError if none.
-std::vector<std::string> FindMethodFolders(const std::string& pred_dir,
-                                           std::vector<std::string>* ignored);
-
-// Loads the GT and the methods, opens every pair's prediction to match frames, computes the cache
-// keys and assigns shards. InputError for: two method folders with the same method.json name, two
-// entries with the same id, a sequence id that cannot be a file name, missing frames with
-// config.strict (listing them). UsageError for a bad shard or option value.
+// Loads the GT (the --sequences selection) and the methods (--methods; the folders of
+// benchmark/selection.h), opens every pair's prediction to match frames, computes the cache keys
+// and assigns shards. InputError for: two method folders with the same method.json name, two
+// entries with the same id, a sequence id that cannot be a file name, frame gaps or missing frames
+// with config.strict (listing them), a prediction folder that cannot be read, and, unless
+// allow_missing, a method's subfolder that names no GT sequence or an (entry, sequence) pair
+// without any matched frame (each named, with the closest GT id or folder). UsageError for a bad
+// shard or option value, or a --sequences / --methods pattern that matches nothing.
 RunPlan PlanRun(const RunOptions& options);
 
-// The report printed before the long work: N sequences, M methods / entries, per entry and
+// One line per ignored folder laid out like a method (RunPlan::unlisted_methods): the program
+// prints them even with --quiet, since a method folder without method.json would otherwise vanish
+// from the leaderboard unnoticed.
+std::vector<std::string> UnlistedMethodWarnings(const RunPlan& plan);
+
+// The report printed before the long work: N sequences (each with its frame count, whether the
+// head pose was applied and its frame gaps, protocol 5.5, 5.6), M methods / entries, per entry and
 // sequence the frames matched, the missing frames and the unmatched prediction files.
 void PrintPlan(const RunPlan& plan, std::ostream& out);
 
-// Evaluates one pair (no cache).
-SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int threads);
+// Evaluates one pair (no cache); with `exports`, also writes its export files into `out_dir`.
+SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int threads,
+                            const ExportOptions& exports = {}, const std::string& out_dir = "");
+
+// The export files of a pair (ExportOptions), relative to the output folder.
+std::vector<std::string> ExportFiles(const RunPlan& plan, const PlannedPair& pair,
+                                     const ExportOptions& exports);
 
 struct EvaluateStats {
   size_t computed = 0, cached = 0;
 };
 
-// Writes the manifest, then evaluates the pairs of this shard that have no valid cache record and
-// writes their records. Progress goes to `progress` (see benchmark/progress.h).
+// Writes the manifest, then evaluates the pairs of this shard that have no valid cache record (or
+// whose export files are missing) and writes their records and exports. Progress goes to
+// `progress` (see benchmark/progress.h).
 EvaluateStats EvaluatePairs(const RunPlan& plan, const RunOptions& options, std::ostream& progress);
 
 // The results of every entry from the manifests and cache records of `out_dirs` (a single run:

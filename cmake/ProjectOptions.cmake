@@ -40,20 +40,3 @@ function(ssme_add_library name)
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ssme_options ${ARG_PRIVATE_DEPS})
 endfunction()
-
-# A module library made of every .cc file in its folder (several people add units to a module at
-# once; the folder is the unit of ownership).
-function(ssme_add_module name)
-  cmake_parse_arguments(ARG "" "" "PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-  list(FILTER sources EXCLUDE REGEX "_main\\.cc$")
-  if(NOT sources)
-    # A module whose units are not written yet: headers only.
-    add_library(${name} INTERFACE)
-    target_include_directories(${name} INTERFACE ${PROJECT_SOURCE_DIR})
-    target_link_libraries(${name} INTERFACE ${ARG_PUBLIC_DEPS})
-    return()
-  endif()
-  ssme_add_library(${name} SOURCES ${sources} PUBLIC_DEPS ${ARG_PUBLIC_DEPS}
-                   PRIVATE_DEPS ${ARG_PRIVATE_DEPS})
-endfunction()

@@ -1,5 +1,7 @@
 #include "core/camera.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 
 namespace ssme {
@@ -111,6 +113,53 @@ bool ProjectView(const Camera& camera, const Eigen::Vector3d& x_view, Eigen::Vec
 
 bool IsOrthographic(const Camera& camera) {
   return std::holds_alternative<OrthographicCamera>(camera);
+}
+
+namespace {
+
+std::string PositiveUpTo(const char* name, double value, double high, const char* unit) {
+  if (std::isfinite(value) && value > 0 && value <= high) return "";
+  return fmt::format("{} = {} is outside (0, {}] {}", name, value, high, unit);
+}
+
+// `values` must be finite and at most `high` in magnitude.
+template <class Derived>
+std::string MagnitudeUpTo(const char* name, const Eigen::MatrixBase<Derived>& values, double high,
+                          const char* unit) {
+  if (!values.allFinite()) return fmt::format("{} has non-finite numbers", name);
+  const double largest = values.cwiseAbs().maxCoeff();
+  if (largest <= high) return "";
+  return fmt::format("{} has a value of magnitude {}, beyond {} {}", name, largest, high, unit);
+}
+
+std::string FirstProblem(std::initializer_list<std::string> problems) {
+  for (const std::string& problem : problems) {
+    if (!problem.empty()) return problem;
+  }
+  return "";
+}
+
+}  // namespace
+
+std::string CameraRangeProblem(const Camera& camera) {
+  if (const auto* pinhole = std::get_if<PinholeCamera>(&camera)) {
+    const Eigen::Map<const Eigen::Matrix<double, 8, 1>> dist(pinhole->distortion.coeffs.data());
+    return FirstProblem(
+        {PositiveUpTo("fx", pinhole->fx, kMaxCameraPixels, "px"),
+         PositiveUpTo("fy", pinhole->fy, kMaxCameraPixels, "px"),
+         MagnitudeUpTo("(cx, cy)", Eigen::Vector2d(pinhole->cx, pinhole->cy), kMaxCameraPixels,
+                       "px"),
+         MagnitudeUpTo("R", pinhole->cam_from_world.rotation, 1.0 + 1e-3, ""),
+         MagnitudeUpTo("t", pinhole->cam_from_world.translation, kMaxCameraTranslation, "mm"),
+         MagnitudeUpTo("the distortion", dist, kMaxDistortionCoefficient, "")});
+  }
+  const auto& ortho = std::get<OrthographicCamera>(camera);
+  const std::string problem =
+      FirstProblem({MagnitudeUpTo("A", ortho.A, kMaxCameraPixels, "px per unit"),
+                    MagnitudeUpTo("b", ortho.b, kMaxCameraTranslation, "px")});
+  if (!problem.empty()) return problem;
+  if (!(std::abs(ortho.A.determinant()) > 0)) return "A is singular";
+  return "";
 }
 
 }  // namespace ssme

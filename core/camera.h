@@ -1,6 +1,6 @@
 #pragma once
 
-// Camera models of SPEC 1 and 5.
+// Camera models of protocol 1 and 5.
 //
 // Every camera maps a point of its mesh's frame (world, FLAME space, screen space, ...) to
 //   view space: cam_from_world for the pinhole model, screen_from_world for the orthographic one,
@@ -10,12 +10,13 @@
 //                  u = fx x'' + cx, v = fy y'' + cy. No projection when z_c <= 0.
 //   orthographic:  (u, v, d) = A X + b; pixel (u, v); d is the depth, smaller is closer.
 // The ray of a pixel is the set of view-space points that project onto it:
-//   pinhole:       origin 0, direction (x', y', 1) with (x', y') = undistort((u - cx)/fx, (v - cy)/fy);
-//   orthographic:  origin (u, v, d) for any d, direction (0, 0, 1).
+//   pinhole:       origin 0, direction (x', y', 1) with (x', y') = undistort((u - cx)/fx, (v -
+//   cy)/fy); orthographic:  origin (u, v, d) for any d, direction (0, 0, 1).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <string>
 #include <variant>
 
 namespace ssme {
@@ -39,7 +40,7 @@ struct Distortion {
   Eigen::Vector2d Apply(const Eigen::Vector2d& undistorted) const;
   // Inverse of Apply by Newton's method started at the distorted point (as OpenCV starts its
   // fixed-point iteration there). Returns false when it does not converge to |Apply(x) - d| <=
-  // 1e-12 within 50 iterations, or leaves |x| <= 1e6: SPEC 2.6 counts such a ray as a miss.
+  // 1e-12 within 50 iterations, or leaves |x| <= 1e6: protocol 2.6 counts such a ray as a miss.
   bool Invert(const Eigen::Vector2d& distorted, Eigen::Vector2d* undistorted) const;
 };
 
@@ -48,7 +49,7 @@ struct PinholeCamera {
   Distortion distortion;
   Rigid3d cam_from_world;
 
-  // View space (camera frame) to pixel; false when z <= 0 (SPEC 1: no projection).
+  // View space (camera frame) to pixel; false when z <= 0 (protocol 1: no projection).
   bool ProjectView(const Eigen::Vector3d& x_cam, Eigen::Vector2d* pixel) const;
   // World to pixel, through cam_from_world.
   bool Project(const Eigen::Vector3d& x_world, Eigen::Vector2d* pixel) const;
@@ -74,5 +75,16 @@ Eigen::Vector3d ToView(const Camera& camera, const Eigen::Vector3d& x_world);
 // Projects a view-space point; false when it has no projection (pinhole, z <= 0).
 bool ProjectView(const Camera& camera, const Eigen::Vector3d& x_view, Eigen::Vector2d* pixel);
 bool IsOrthographic(const Camera& camera);
+
+// Numeric range of a camera (protocol 1.6), in GT pixels and millimetres, after an adapter has
+// composed it. Far beyond any real camera (a 16384 px image at a focal length of 1e7 px is a
+// 0.1 degree field of view), and small enough that the flows of finite meshes stay far from
+// overflow: a 1e200 focal length would turn every EPE into inf.
+inline constexpr double kMaxCameraPixels = 1e7;      // fx, fy, |cx|, |cy|, |A_ij| of orthographic
+inline constexpr double kMaxCameraTranslation = 1e9;  // |t_i| (mm), |b_i| (pixels / depth units)
+inline constexpr double kMaxDistortionCoefficient = 1e6;
+// "" when `camera` is finite and within the range above (and an orthographic A is invertible),
+// else what is wrong, e.g. "fx = 1e+200 is outside (0, 1e+07] px".
+std::string CameraRangeProblem(const Camera& camera);
 
 }  // namespace ssme

@@ -1,10 +1,11 @@
 #pragma once
 
-// Error types shared by every module. The CLI maps them to the exit codes of SPEC 6:
+// Error types shared by every module. The CLI maps them to the exit codes of protocol 6:
 // UsageError -> 2, InputError -> 3, anything else -> 1.
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace ssme {
 
@@ -20,5 +21,11 @@ class UsageError : public std::runtime_error {
  public:
   explicit UsageError(const std::string& message) : std::runtime_error(message) {}
 };
+
+// `message` as one printable line for a terminal (protocol 6.4): a name read from the inputs may
+// hold a newline or an escape sequence, which must neither split the one-line error nor drive the
+// terminal. Control characters (< 0x20, 0x7f) become \n, \r, \t or \xHH and a backslash
+// becomes \\; other bytes, UTF-8 included, are kept.
+std::string PrintableMessage(std::string_view message);
 
 }  // namespace ssme

@@ -1,7 +1,7 @@
 #pragma once
 
-// Triangle meshes with float vertices and uint32 triangles (issue 2). Triangles are two-sided for
-// ray hits (SPEC 1); winding only matters for normals.
+// Triangle meshes with float vertices and uint32 triangles. Triangles are two-sided for
+// ray hits (protocol 1); winding only matters for normals.
 
 #include <Eigen/Core>
 #include <array>
@@ -16,7 +16,8 @@ using Triangle = std::array<uint32_t, 3>;
 struct TriangleMesh {
   std::vector<Eigen::Vector3f> vertices;
   std::vector<Triangle> triangles;
-  // Optional per-vertex colours in [0, 1] (OBJ "v x y z r g b", PLY red/green/blue); empty if absent.
+  // Optional per-vertex colours in [0, 1] (OBJ "v x y z r g b", PLY red/green/blue); empty if
+  // absent.
   std::vector<Eigen::Vector3f> colors;
 
   size_t NumVertices() const { return vertices.size(); }

@@ -1,10 +1,11 @@
 #pragma once
 
 // A sequence of frames as the metrics consume it: a shared triangle list and, per frame index
-// t = 0..F-1 of the GT frame list (SPEC 1), the vertices and the camera of that frame.
-// Frames are loaded on demand so that memory does not grow with the sequence length (issue 3.3).
+// t = 0..F-1 of the GT frame list (protocol 1), the vertices and the camera of that frame.
+// Frames are loaded on demand so that memory does not grow with the sequence length.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -15,9 +16,24 @@
 
 namespace ssme {
 
+// Two consecutive listed frames whose numbers differ by a step unlike the sequence's usual one
+// (protocol 5.6).
+struct FrameGap {
+  std::string from, to;  // frame names
+  int64_t step = 0;      // number of `to` minus number of `from`
+  bool operator==(const FrameGap&) const = default;
+};
+
+// The spacing of a sequence's frame numbers (protocol 5.6): the usual step (none unless every
+// frame name is digits and there are at least 2 frames) and the gaps.
+struct FrameSpacing {
+  std::optional<int64_t> step;
+  std::vector<FrameGap> gaps;
+};
+
 struct MeshFrame {
   // Vertices in the frame the camera maps from (world, FLAME space, screen space...). For CD these
-  // are also the 3D vertex set: adapters make them right-handed (SPEC 5).
+  // are also the 3D vertex set: adapters make them right-handed (protocol 5).
   std::vector<Eigen::Vector3f> vertices;
   Camera camera;
 };
@@ -27,7 +43,7 @@ class FrameSource {
   virtual ~FrameSource() = default;
   // F: the number of frame slots, equal to the GT sequence's frame count.
   virtual size_t NumFrames() const = 0;
-  // False for a missing predicted frame (SPEC 2.9). GT sources have every frame.
+  // False for a missing predicted frame (protocol 2.9). GT sources have every frame.
   virtual bool HasFrame(size_t t) const = 0;
   // Loads frame t (HasFrame(t) must hold). Throws InputError naming the file and the problem.
   // Must be safe to call from several threads for different t.

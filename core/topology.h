@@ -1,7 +1,7 @@
 #pragma once
 
-// A mesh topology descriptor (SPEC 5): vertex count, named regions, the seven NoW keypoints and,
-// optionally, the triangles (for Multiface .bin meshes, which carry none).
+// A mesh topology descriptor (protocol 5): vertex count, named regions, the seven NoW keypoints
+// and, optionally, the triangles (for Multiface .bin meshes, which carry none).
 
 #include <Eigen/Core>
 #include <array>
@@ -28,7 +28,7 @@ struct SurfacePoint {
   }
 };
 
-// NoW order (SPEC 3.1): right-eye outer, right-eye inner, left-eye inner, left-eye outer,
+// NoW order (protocol 3.1): right-eye outer, right-eye inner, left-eye inner, left-eye outer,
 // subnasale, right mouth corner, left mouth corner.
 inline constexpr int kNumKeypoints = 7;
 

@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include "core/error.h"
+#include "io/file_io.h"
 #include "io/mesh_io.h"
 
 namespace ssme {
@@ -16,9 +17,7 @@ namespace {
 
 using Json = nlohmann::ordered_json;
 
-// The largest JSON we read is a per-frame cameras.json or a topology with triangles: a few MB.
-constexpr size_t kMaxJsonBytes = size_t{256} << 20;
-constexpr int64_t kMaxImageSide = 16384;  // issue 8: refuse absurd image sizes
+constexpr int64_t kMaxImageSide = 16384;  // protocol 6.5: refuse absurd image sizes
 
 // Where a value sits in a file: "<file>: <json path>: <problem>".
 class Where {
@@ -158,7 +157,7 @@ CameraJson ParseCamera(const Json& j, const Where& w) {
   cam.t = Eigen::Vector3d(t[0], t[1], t[2]);
   if (const Json* dist = Optional(j, "dist")) {
     const std::vector<double> d = GetNumbers(*dist, w.Key("dist"));
-    // SPEC 1: k1, k2, p1, p2[, k3[, k4, k5, k6]] (OpenCV's 4, 5 and 8 coefficient models).
+    // protocol 1: k1, k2, p1, p2[, k3[, k4, k5, k6]] (OpenCV's 4, 5 and 8 coefficient models).
     if (d.size() != 4 && d.size() != 5 && d.size() != 8) {
       w.Key("dist").Fail("expected 4, 5 or 8 numbers (k1 k2 p1 p2 [k3 [k4 k5 k6]]), got {}",
                          d.size());
@@ -191,13 +190,14 @@ std::array<uint32_t, 3> GetTriple(const Json& j, const Where& w, uint32_t num_ve
           GetVertexId(j[2], w.Index(2), num_vertices)};
 }
 
-// JSON nesting deeper than this is refused: the SPEC 5 files nest at most 4 levels, and code that
-// walks values recursively (dump() in error messages, schema checks) must stay within the stack.
+// JSON nesting deeper than this is refused: the protocol 5 files nest at most 4 levels, and code
+// that walks values recursively (dump() in error messages, schema checks) must stay within the
+// stack.
 constexpr size_t kMaxJsonDepth = 64;
 
 // Builds an ordered_json DOM from nlohmann's SAX events. nlohmann's own DOM parser inserts each key
 // with ordered_map's linear search, so an object of n keys costs O(n^2): a 2 MB cameras.json with
-// 100k frames took minutes (issue 8). Here a key is appended in O(1) and checked against a hash
+// 100k frames took minutes. Here a key is appended in O(1) and checked against a hash
 // set, so a duplicate key is an InputError instead of a silent last-wins; nesting is bounded.
 class DomBuilder {
  public:
@@ -207,21 +207,33 @@ class DomBuilder {
   using string_t = Json::string_t;
   using binary_t = Json::binary_t;
 
-  DomBuilder(Json* root, const std::string& path) : root_(root), path_(&path) {}
+  DomBuilder(Json* root, const std::string& path, size_t memory_budget)
+      : root_(root), path_(&path), memory_budget_(memory_budget) {}
 
   bool null() { return Put(nullptr); }
   bool boolean(bool value) { return Put(value); }
   bool number_integer(number_integer_t value) { return Put(value); }
   bool number_unsigned(number_unsigned_t value) { return Put(value); }
   bool number_float(number_float_t value, const string_t& /*text*/) { return Put(value); }
-  bool string(string_t& value) { return Put(std::move(value)); }
-  bool binary(binary_t& value) { return Put(Json::binary(std::move(value))); }
+  bool string(string_t& value) {
+    Charge(kHeapStringBytes + HeapBytes(value.size()));
+    return Put(std::move(value));
+  }
+  bool binary(binary_t& value) {
+    Charge(kHeapStringBytes + HeapBytes(value.size()));
+    return Put(Json::binary(std::move(value)));
+  }
   bool start_object(std::size_t /*size*/) { return Open(Json::object()); }
   bool start_array(std::size_t /*size*/) { return Open(Json::array()); }
   bool end_object() { return Close(); }
   bool end_array() { return Close(); }
   bool key(string_t& key) {
     Level& level = stack_.back();
+    // The member slot is charged by Insert; here the key's copies: the hash-set node (freed when
+    // the object closes) and the member's own string.
+    const size_t key_bytes = HeapBytes(key.size());
+    Charge(kKeyNodeBytes + key_bytes + key_bytes);
+    level.key_bytes += kKeyNodeBytes + key_bytes;
     if (!level.keys.insert(key).second) {
       std::string shown = key.size() > 60 ? key.substr(0, 60) + "..." : key;
       throw InputError(
@@ -239,7 +251,29 @@ class DomBuilder {
   struct Level {
     Json* value;
     std::unordered_set<std::string> keys;  // objects only
+    size_t key_bytes = 0;                  // what `keys` holds, as charged
   };
+
+  // An upper bound of what the DOM allocates (glibc malloc: 16-byte chunks with an 8-byte header,
+  // 32 bytes at least; std::vector at most doubles its capacity). Charged as the DOM grows; the
+  // hash set of an object's keys is released when the object closes.
+  static constexpr size_t kArraySlotBytes = 2 * sizeof(Json);
+  static constexpr size_t kMemberSlotBytes = 2 * sizeof(Json::object_t::value_type);
+  static constexpr size_t kContainerBytes = 64;   // the heap vector behind a json array or object
+  static constexpr size_t kHeapStringBytes = 48;  // the heap std::string behind a json string
+  static constexpr size_t kKeyNodeBytes = 96;     // hash-set node, string and bucket share
+  // Heap bytes of a string of n characters beyond its object (none within the small-string buffer).
+  static size_t HeapBytes(size_t n) { return n < 16 ? 0 : ((n + 1 + 8 + 15) / 16) * 16; }
+
+  void Charge(size_t bytes) {
+    charged_ += bytes;
+    if (charged_ > memory_budget_) {
+      throw InputError(fmt::format(
+          "{}: invalid JSON: its structure needs more than {} MB of memory to hold (many small "
+          "values or containers; the limit is 3 x the file size + 64 MiB, protocol 6.5)",
+          *path_, memory_budget_ >> 20));
+    }
+  }
 
   // Stores `value` in the open container (or as the root); returns where it now lives. Pointers
   // on the stack stay valid: a container only grows while it is the innermost open one.
@@ -249,6 +283,7 @@ class DomBuilder {
       return root_;
     }
     Json& parent = *stack_.back().value;
+    Charge(parent.is_array() ? kArraySlotBytes : kMemberSlotBytes);
     if (parent.is_array()) {
       auto& array = parent.get_ref<Json::array_t&>();
       array.push_back(std::move(value));
@@ -267,17 +302,21 @@ class DomBuilder {
       throw InputError(
           fmt::format("{}: invalid JSON: nested deeper than {} levels", *path_, kMaxJsonDepth));
     }
+    Charge(kContainerBytes);
     Json* value = Insert(std::move(container));
     stack_.push_back(Level{value, {}});
     return true;
   }
   bool Close() {
+    charged_ -= stack_.back().key_bytes;
     stack_.pop_back();
     return true;
   }
 
   Json* root_;
   const std::string* path_;
+  size_t memory_budget_;
+  size_t charged_ = 0;
   std::vector<Level> stack_;
   std::string key_;
 };
@@ -291,66 +330,15 @@ void WriteText(const std::string& path, const std::string& text) {
 
 }  // namespace
 
-std::string UnsafeDisplayNameReason(std::string_view name) {
-  // A display name may hold '/' ("<script>alert(1)</script>", "DECA / coarse"): it never becomes
-  // a path. A path-like "../x" is still refused, so no later use can leave --out with it.
-  std::string as_file(name);
-  for (char& c : as_file) {
-    if (c == '/' || c == '\\') c = '_';
+nlohmann::ordered_json ReadJsonFile(const std::string& path, size_t max_bytes) {
+  const std::string text = ReadFileToString(path, max_bytes);
+  // nlohmann stops at a NUL byte as at the end of its input, so bytes after one would be ignored.
+  if (const size_t nul = text.find('\0'); nul != std::string::npos) {
+    throw InputError(fmt::format("{}: byte {}: invalid JSON: a NUL byte", path, nul));
   }
-  if (as_file.empty() || as_file.front() == '.') as_file.insert(0, "x");
-  if (std::string reason = UnsafeFileNameReason(as_file); !reason.empty()) return reason;
-  size_t begin = 0;
-  while (begin <= name.size()) {
-    const size_t end = std::min(name.find_first_of("/\\", begin), name.size());
-    if (name.substr(begin, end - begin) == "..") return "it contains a '..' path component";
-    begin = end + 1;
-  }
-  if (name.front() == '/' || name.front() == '\\') return "it starts with a path separator";
-  return "";
-}
-
-std::string UnsafeFileNameReason(std::string_view name) {
-  if (name.empty()) return "it is empty";
-  if (name.size() > kMaxSafeNameBytes) {
-    return fmt::format("it is {} bytes long, more than {}", name.size(), kMaxSafeNameBytes);
-  }
-  for (const char c : name) {
-    if (c == '/' || c == '\\') return "it contains a path separator";
-    const unsigned char u = static_cast<unsigned char>(c);
-    if (u < 0x20 || u == 0x7f) return "it contains a control character";
-  }
-  if (name == "." || name == "..") return "it is a relative directory";
-  if (name.front() == '.') return "it starts with '.'";
-  // Names are written into JSON outputs: bytes that are not UTF-8 would come back changed.
-  for (size_t i = 0; i < name.size();) {
-    const unsigned char lead = static_cast<unsigned char>(name[i]);
-    const size_t length = lead < 0x80           ? 1
-                          : (lead >> 5) == 0x6  ? 2
-                          : (lead >> 4) == 0xe  ? 3
-                          : (lead >> 3) == 0x1e ? 4
-                                                : 0;
-    if (length == 0 || i + length > name.size()) return "it is not valid UTF-8";
-    uint32_t code = length == 1 ? lead : lead & (0x7f >> length);
-    for (size_t k = 1; k < length; ++k) {
-      const unsigned char c = static_cast<unsigned char>(name[i + k]);
-      if ((c >> 6) != 0x2) return "it is not valid UTF-8";
-      code = (code << 6) | (c & 0x3f);
-    }
-    static constexpr uint32_t kMinCode[5] = {0, 0, 0x80, 0x800, 0x10000};
-    if (code < kMinCode[length] || code > 0x10ffff || (code >= 0xd800 && code <= 0xdfff)) {
-      return "it is not valid UTF-8";  // overlong, out of range or a surrogate
-    }
-    i += length;
-  }
-  return {};
-}
-
-nlohmann::ordered_json ReadJsonFile(const std::string& path) {
-  const std::string text = ReadFileToString(path, kMaxJsonBytes);
   try {
     Json root;
-    DomBuilder builder(&root, path);
+    DomBuilder builder(&root, path, 3 * text.size() + (size_t{64} << 20));
     Json::sax_parse(text, &builder);
     return root;
   } catch (const Json::parse_error& e) {
@@ -380,14 +368,21 @@ nlohmann::ordered_json ReadJsonFile(const std::string& path) {
 }
 
 BenchmarkSpec ReadBenchmarkJson(const std::string& path) {
-  const Json root = ReadJsonFile(path);
+  const Json root = ReadJsonFile(path, kMaxBenchmarkJsonBytes);
   const Where w(path, "");
   RequireObject(root, w);
-  BenchmarkSpec spec;
-  spec.name = GetString(Require(root, "name", w), w.Key("name"));
-  GetImageSize(root, w, &spec.width, &spec.height);
-  if (const Json* units = Optional(root, "units")) spec.units = GetString(*units, w.Key("units"));
-  spec.topology = GetString(Require(root, "topology", w), w.Key("topology"));
+  BenchmarkSpec definition;
+  definition.name = GetString(Require(root, "name", w), w.Key("name"));
+  GetImageSize(root, w, &definition.width, &definition.height);
+  // protocol 1.5, 5.3: CD is in millimetres, the only unit; absent means "mm".
+  if (const Json* units = Optional(root, "units")) {
+    definition.units = GetString(*units, w.Key("units"), false);
+    if (definition.units != "mm") {
+      w.Key("units").Fail("\"{}\" is not accepted: the only unit is \"mm\" (protocol 5.3)",
+                          definition.units);
+    }
+  }
+  definition.topology = GetString(Require(root, "topology", w), w.Key("topology"));
   const Where ws = w.Key("sequences");
   const Json& seqs = RequireArray(Require(root, "sequences", w), ws);
   if (seqs.empty()) ws.Fail("no sequences");
@@ -398,7 +393,7 @@ BenchmarkSpec ReadBenchmarkJson(const std::string& path) {
     SequenceSpec seq;
     seq.id = GetSafeName(Require(s, "id", wi), wi.Key("id"), "sequence id");
     if (!ids.insert(seq.id).second) wi.Key("id").Fail("duplicate sequence id '{}'", seq.id);
-    // subject and segment are path components of the GT tree (SPEC 5).
+    // subject and segment are path components of the GT tree (protocol 5).
     seq.subject = GetSafeName(Require(s, "subject", wi), wi.Key("subject"), "subject");
     seq.segment = GetSafeName(Require(s, "segment", wi), wi.Key("segment"), "segment");
     seq.camera = GetString(Require(s, "camera", wi), wi.Key("camera"));
@@ -416,33 +411,34 @@ BenchmarkSpec ReadBenchmarkJson(const std::string& path) {
         seq.frames.push_back(std::move(frame));
       }
     }
-    spec.sequences.push_back(std::move(seq));
+    definition.sequences.push_back(std::move(seq));
   }
-  spec.options = GetOptions(root, w);
-  return spec;
+  definition.options = GetOptions(root, w);
+  return definition;
 }
 
 MethodSpec ReadMethodJson(const std::string& path) {
-  const Json root = ReadJsonFile(path);
+  const Json root = ReadJsonFile(path, kMaxMethodJsonBytes);
   const Where w(path, "");
   RequireObject(root, w);
-  MethodSpec spec;
-  spec.name = GetString(Require(root, "name", w), w.Key("name"), false);
-  if (const std::string reason = UnsafeDisplayNameReason(spec.name); !reason.empty()) {
+  MethodSpec definition;
+  definition.name = GetString(Require(root, "name", w), w.Key("name"), false);
+  if (const std::string reason = UnsafeDisplayNameReason(definition.name); !reason.empty()) {
     w.Key("name").Fail("method name cannot be used ({})", reason);
   }
-  spec.adapter = GetString(Require(root, "adapter", w), w.Key("adapter"));
-  spec.topology = GetString(Require(root, "topology", w), w.Key("topology"));
-  spec.category = GetString(Require(root, "category", w), w.Key("category"));
-  if (spec.category != "single-image" && spec.category != "sequence") {
-    w.Key("category").Fail("'{}' is not one of \"single-image\", \"sequence\"", spec.category);
+  definition.adapter = GetString(Require(root, "adapter", w), w.Key("adapter"));
+  definition.topology = GetString(Require(root, "topology", w), w.Key("topology"));
+  definition.category = GetString(Require(root, "category", w), w.Key("category"));
+  if (definition.category != "single-image" && definition.category != "sequence") {
+    w.Key("category")
+        .Fail("'{}' is not one of \"single-image\", \"sequence\"", definition.category);
   }
-  spec.options = GetOptions(root, w);
-  return spec;
+  definition.options = GetOptions(root, w);
+  return definition;
 }
 
 CamerasFile ReadCamerasJson(const std::string& path) {
-  const Json root = ReadJsonFile(path);
+  const Json root = ReadJsonFile(path, kMaxCameraJsonBytes);
   const Where w(path, "");
   RequireObject(root, w);
   CamerasFile file;
@@ -544,10 +540,10 @@ Topology ParseTopologyJson(const nlohmann::ordered_json& json, const std::string
 }
 
 Topology ReadTopologyJson(const std::string& path) {
-  return ParseTopologyJson(ReadJsonFile(path), path);
+  return ParseTopologyJson(ReadJsonFile(path, kMaxTopologyJsonBytes), path);
 }
 
-void WriteTopologyJson(const std::string& path, const Topology& topology) {
+std::string TopologyJsonText(const Topology& topology) {
   // One key per line, arrays compact: region lists have thousands of ids.
   std::string out = "{\n";
   fmt::format_to(std::back_inserter(out), "  \"name\": {},\n  \"num_vertices\": {},\n",
@@ -579,7 +575,11 @@ void WriteTopologyJson(const std::string& path, const Topology& topology) {
     fmt::format_to(std::back_inserter(out), ",\n  \"triangles\": {}",
                    Json(*topology.triangles).dump());
   out += "\n}\n";
-  WriteText(path, out);
+  return out;
+}
+
+void WriteTopologyJson(const std::string& path, const Topology& topology) {
+  WriteText(path, TopologyJsonText(topology));
 }
 
 PinholeCamera ToPinholeCamera(const CameraJson& camera, const std::string& where) {
@@ -594,8 +594,8 @@ PinholeCamera ToPinholeCamera(const CameraJson& camera, const std::string& where
     if (!std::isfinite(c)) fail("distortion has non-finite numbers");
   }
   if (K(0, 1) != 0.0) {
-    fail(
-        fmt::format("K has non-zero skew K[0][1] = {} (OpenCV's model has none, SPEC 5)", K(0, 1)));
+    fail(fmt::format("K has non-zero skew K[0][1] = {} (OpenCV's model has none, protocol 5)",
+                     K(0, 1)));
   }
   if (K(1, 0) != 0.0) fail(fmt::format("K[1][0] = {} must be 0", K(1, 0)));
   if (K(2, 0) != 0.0 || K(2, 1) != 0.0 || K(2, 2) != 1.0) {
@@ -618,6 +618,9 @@ PinholeCamera ToPinholeCamera(const CameraJson& camera, const std::string& where
   cam.distortion = camera.dist;
   cam.cam_from_world.rotation = camera.R;
   cam.cam_from_world.translation = camera.t;
+  if (const std::string problem = CameraRangeProblem(cam); !problem.empty()) {
+    fail(fmt::format("camera out of range: {} (protocol 1.6)", problem));
+  }
   return cam;
 }
 

@@ -1,6 +1,6 @@
 #pragma once
 
-// The JSON files of SPEC 5 with schema checks: benchmark.json, method.json, cameras.json and
+// The JSON files of protocol 5 with schema checks: benchmark.json, method.json, cameras.json and
 // topology descriptors. Errors name the file and the JSON path ("sequences[3].camera").
 
 #include <map>
@@ -12,6 +12,7 @@
 
 #include "core/camera.h"
 #include "core/topology.h"
+#include "io/file_io.h"
 
 namespace ssme {
 
@@ -20,7 +21,7 @@ struct SequenceSpec {
   std::string subject;
   std::string segment;
   std::string camera;               // KRT camera name
-  std::vector<std::string> frames;  // empty: take frame_list.txt, else the mesh files (SPEC 5)
+  std::vector<std::string> frames;  // empty: take frame_list.txt, else the mesh files (protocol 5)
 };
 
 struct BenchmarkSpec {
@@ -53,32 +54,37 @@ struct CamerasFile {
   std::map<std::string, CameraJson> frames;  // "frames"
 };
 
-// Sequence ids, method names, subjects, segments and frame names become file or folder names
-// (issue 8: outputs never leave --out). Returns "" when `name` is one safe path component, else
-// why not: empty, longer than kMaxSafeNameBytes bytes, "." or "..", a leading '.', a '/' or '\\',
-// a control character (< 0x20 or 0x7f), or bytes that are not UTF-8 (names go into JSON outputs).
-inline constexpr size_t kMaxSafeNameBytes = 128;
-std::string UnsafeFileNameReason(std::string_view name);
-// Why `name` cannot be a display name (a method name), or "" if it can: the file-name rules with
-// '/' and '\\' allowed, except a ".." path component or a leading separator.
-std::string UnsafeDisplayNameReason(std::string_view name);
-
-// Limit (issue 8.5): a sequence of more frames (benchmark.json "frames", frame_list.txt lines of
+// Limit: a sequence of more frames (benchmark.json "frames", frame_list.txt lines of
 // one segment, mesh files of one segment, cameras.json "frames") is refused before it is stored.
 inline constexpr size_t kMaxSequenceFrames = 1'000'000;
 
-// Parses a JSON file of at most 256 MiB (UTF-8, checked by nlohmann); a syntax error becomes
-// InputError "<file>:<line>:<column>: invalid JSON: ...". Also refused (issue 8): a key given twice
-// in one object, nesting deeper than 64 levels. Objects are built in linear time (nlohmann's
+// Size limits of the JSON files, per kind (protocol 6.5). Each is far above what the kind holds in
+// practice (a 150-frame cameras.json is 40 kB, a 3DDFA-V2 topology 2 MB) and low enough that
+// a file at its limit is read within the memory bound of ReadJsonFile.
+inline constexpr size_t kMaxBenchmarkJsonBytes = size_t{4} << 20;
+inline constexpr size_t kMaxMethodJsonBytes = size_t{1} << 20;
+// cameras.json, cams.json and the trackers' per-sequence camera files (tracker.json,
+// hrn_cams.json).
+inline constexpr size_t kMaxCameraJsonBytes = size_t{16} << 20;
+inline constexpr size_t kMaxTopologyJsonBytes = size_t{32} << 20;
+// The project's own outputs read back: results, cache records, run manifests.
+inline constexpr size_t kMaxOutputJsonBytes = size_t{64} << 20;
+
+// Parses a JSON file of at most `max_bytes` (UTF-8, checked by nlohmann); a syntax error becomes
+// InputError "<file>:<line>:<column>: invalid JSON: ...". Also refused: a key given twice
+// in one object, nesting deeper than 64 levels, and a structure whose parsed form would need more
+// than 3 x the file size + 64 MiB of memory (many tiny containers: `[[],[],...]` costs some
+// 30 bytes of memory per byte of text), so that reading any accepted file peaks below
+// 4 x its size + 100 MB (protocol 6.5). Objects are built in linear time (nlohmann's
 // ordered_json parser is quadratic in the number of keys of an object).
-nlohmann::ordered_json ReadJsonFile(const std::string& path);
+nlohmann::ordered_json ReadJsonFile(const std::string& path, size_t max_bytes);
 
 // Schema errors read "<file>: <json path>: <problem>", e.g. "gt/benchmark.json:
 // sequences[2].camera: missing". Unknown keys are ignored (forward compatibility).
 // benchmark.json: name, topology, sequences[].camera non-empty strings; image_size two integers in
-// [1, 16384]; units optional (default "mm"); sequences non-empty, ids unique and safe file names
-// (as are subject, segment and frames[]); frames optional but not empty, no duplicates; options
-// optional object.
+// [1, 16384]; units optional, "mm" if given (the only unit); sequences non-empty, ids unique and
+// safe file names (as are subject, segment and frames[]); frames optional but not empty, no
+// duplicates; options optional object.
 BenchmarkSpec ReadBenchmarkJson(const std::string& path);
 // method.json: name (a safe file name), adapter, topology; category "single-image" | "sequence";
 // options optional object.
@@ -94,6 +100,8 @@ CamerasFile ReadCamerasJson(const std::string& path);
 Topology ReadTopologyJson(const std::string& path);
 Topology ParseTopologyJson(const nlohmann::ordered_json& json, const std::string& source_name);
 void WriteTopologyJson(const std::string& path, const Topology& topology);
+// The bytes WriteTopologyJson writes (for writers that go through WriteFileAtomic).
+std::string TopologyJsonText(const Topology& topology);
 
 // Converts a CameraJson into a pinhole camera (fx = K00, fy = K11, cx = K02, cy = K12,
 // cam_from_world = (R, t)), rejecting non-finite values, non-zero skew K01 or K10,

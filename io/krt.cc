@@ -8,6 +8,7 @@
 #include <map>
 
 #include "core/error.h"
+#include "io/file_io.h"
 #include "io/mesh_io.h"
 
 namespace ssme {
@@ -88,8 +89,8 @@ class KrtParser {
       cam.name = name;
       PinholeCamera& c = cam.camera;
       if (k[0][1] != 0.0) {
-        Fail(k_line, "camera '{}': K has non-zero skew K[0][1] = {} (not supported, SPEC 1)", name,
-             k[0][1]);
+        Fail(k_line, "camera '{}': K has non-zero skew K[0][1] = {} (not supported, protocol 1)",
+             name, k[0][1]);
       }
       if (k[1][0] != 0.0) Fail(k_line + 1, "camera '{}': K[1][0] = {} must be 0", name, k[1][0]);
       if (k[2][0] != 0.0 || k[2][1] != 0.0 || k[2][2] != 1.0) {
@@ -117,6 +118,9 @@ class KrtParser {
              name, ortho, det);
       }
       c.cam_from_world.rotation = R;
+      if (const std::string problem = CameraRangeProblem(c); !problem.empty()) {
+        Fail(k_line, "camera '{}' is out of range: {} (protocol 1.6)", name, problem);
+      }
       cameras.push_back(std::move(cam));
     }
     if (cameras.empty()) {

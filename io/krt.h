@@ -1,6 +1,6 @@
 #pragma once
 
-// Multiface KRT camera files (SPEC 5): blocks of 9 lines per camera: name; 3 lines of K;
+// Multiface KRT camera files (protocol 5): blocks of 9 lines per camera: name; 3 lines of K;
 // 1 line of 5 distortion numbers (k1 k2 p1 p2 k3); 3 lines of [R|t] (world to camera, t in mm);
 // one blank line (optional after the last block).
 

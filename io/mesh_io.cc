@@ -17,6 +17,7 @@
 #include <type_traits>
 
 #include "core/error.h"
+#include "io/file_io.h"
 
 namespace ssme {
 namespace {
@@ -833,12 +834,6 @@ class PlyParser {
 // ---------------------------------------------------------------------------------------------
 // Writing
 
-struct FileCloser {
-  void operator()(std::FILE* f) const {
-    if (f) std::fclose(f);
-  }
-};
-
 void WriteBytes(const std::string& path, const void* data, size_t size) {
   std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "wb"));
   if (!file) {
@@ -861,38 +856,6 @@ void CheckWritable(const TriangleMesh& mesh, const std::string& path) {
 }
 
 }  // namespace
-
-std::string ReadFileToString(const std::string& path, size_t max_bytes) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::file_status status = fs::status(path, ec);
-  if (ec || !fs::exists(status)) {
-    throw InputError(fmt::format("{}: no such file", path));
-  }
-  if (!fs::is_regular_file(status)) {
-    throw InputError(fmt::format("{}: not a regular file", path));
-  }
-  const uintmax_t size = fs::file_size(path, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot read its size: {}", path, ec.message()));
-  // Checked before reading: a sparse or huge file is refused without touching its contents.
-  if (size > max_bytes) {
-    throw InputError(fmt::format("{}: file is {} bytes, larger than the limit of {} bytes", path,
-                                 size, max_bytes));
-  }
-  std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "rb"));
-  if (!file) throw InputError(fmt::format("{}: cannot open: {}", path, std::strerror(errno)));
-  std::string data(static_cast<size_t>(size), '\0');
-  const size_t got = size > 0 ? std::fread(data.data(), 1, data.size(), file.get()) : 0;
-  if (got != data.size()) {
-    throw InputError(fmt::format("{}: read {} of {} bytes (file changed or read error)", path, got,
-                                 data.size()));
-  }
-  // The file may have grown since stat(): more data than announced means it is being written.
-  if (std::fgetc(file.get()) != EOF) {
-    throw InputError(fmt::format("{}: file grew while it was read", path));
-  }
-  return data;
-}
 
 TriangleMesh ParseObj(std::string_view text, const std::string& source_name) {
   return ObjParser(text, source_name).Parse();

@@ -1,6 +1,6 @@
 #pragma once
 
-// Strict, fast mesh readers and writers (issue 2.3). Every reader throws InputError with
+// Strict, fast mesh readers and writers. Every reader throws InputError with
 // "<file>:<line>: <problem>" (or "<file>: byte <offset>: <problem>" for binary data) on malformed
 // input: NaN/Inf coordinates, zero or out-of-range indices, truncated files, bad counts.
 
@@ -13,7 +13,7 @@
 
 namespace ssme {
 
-// Limits checked before allocating (issue 2.3): a header or file announcing more is refused, so a
+// Limits checked before allocating: a header or file announcing more is refused, so a
 // corrupt count cannot exhaust memory. Multiface meshes have 7306 vertices.
 inline constexpr uint64_t kMaxMeshVertices = 10'000'000;
 inline constexpr uint64_t kMaxMeshFaces = 20'000'000;  // PLY faces; OBJ triangles after fanning
@@ -54,9 +54,5 @@ void WritePly(const std::string& path, const TriangleMesh& mesh,
               const std::vector<float>* vertex_scalar = nullptr,
               const std::string& scalar_name = "error");
 void WriteMultifaceBin(const std::string& path, const std::vector<Eigen::Vector3f>& vertices);
-
-// Reads a whole file into memory; InputError if it does not exist, is not a regular file, or is
-// larger than max_bytes (guards against e.g. a 2 GB sparse file posing as a mesh).
-std::string ReadFileToString(const std::string& path, size_t max_bytes = size_t{1} << 30);
 
 }  // namespace ssme

@@ -1,8 +1,9 @@
-# Metrics: Embree ray casting, SSME (SPEC 2), closest points, alignment and CD (SPEC 3).
-ssme_add_module(ssme_metrics
+# Metrics: Embree ray casting, SSME (protocol 2), closest points, alignment and CD (protocol 3).
+# Numbers only: no file is read or written here.
+ssme_add_library(ssme_metrics
+  SOURCES alignment.cc chamfer.cc closest_point.cc gt_render.cc raycast.cc ssme.cc statistics.cc
   PUBLIC_DEPS ssme_core
-  PRIVATE_DEPS embree TBB::tbb nanoflann::nanoflann OpenMP::OpenMP_CXX
-               opencv::core opencv::imgproc opencv::imgcodecs opencv::video)
+  PRIVATE_DEPS embree TBB::tbb nanoflann::nanoflann OpenMP::OpenMP_CXX)
 # The SSME hot loop (sqrt of sums of squares, selects of masked lanes) only vectorizes without
 # errno handling and trap-preserving control flow. Neither option changes any computed value
 # (no reassociation, no reciprocal approximations). -ffp-contract=off: the kernel's multiply-adds

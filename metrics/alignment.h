@@ -1,7 +1,8 @@
 #pragma once
 
 // Least-squares similarity and rigid transforms between corresponding point sets (Umeyama 1991),
-// used by the CD protocol for the keypoint alignment and each ICP re-estimation (SPEC 3.2, 3.3).
+// used by the CD protocol for the keypoint alignment and each ICP re-estimation
+// (protocol 3.2, 3.3).
 //
 // Given pairs (x_i, y_i), i = 1..n, with means x̄, ȳ, variances σx² = mean |x_i - x̄|²,
 // σy² = mean |y_i - ȳ|² and cross-covariance Σ = mean (y_i - ȳ)(x_i - x̄)^T = U D V^T
@@ -59,7 +60,7 @@ AlignmentFit EstimateSimilarity(const std::vector<Eigen::Vector3d>& source,
                                 const std::string& context);
 
 // The target side of many fits onto one target set (the ICP re-estimations onto the alignment
-// set, SPEC 3.3): its mean, centred points and covariance, computed once. Throws InputError
+// set, protocol 3.3): its mean, centred points and covariance, computed once. Throws InputError
 // (prefixed by `context`) for fewer than 3 points, a non-finite point or a degenerate spread.
 class SimilarityTarget {
  public:

@@ -5,13 +5,9 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <limits>
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <stdexcept>
 
@@ -126,23 +122,18 @@ struct SequenceContext {
   const CdOptions* options;
   std::vector<uint32_t> region_masks;      // GT vertex -> region bits
   std::vector<uint32_t> alignment_region;  // vertex ids of "region:<name>", if that form
-  // reported[v] != 0: GT vertex v belongs to an evaluated region, whose distances SPEC 3.4 pools
-  // (ids past the end: none). The others are only queried in the export frame; elsewhere they stay
-  // NaN.
+  // reported[v] != 0: GT vertex v belongs to an evaluated region, whose distances protocol 3.4
+  // pools (ids past the end: none). The others are only queried in the export frame; elsewhere they
+  // stay NaN.
   std::vector<char> reported;
   bool now_crop = false;
 };
 
-FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
-  const CdInput& in = *ctx.input;
-  const CdOptions& opt = *ctx.options;
-  const int threads = ThreadCount(opt);
-  const std::string name = in.gt->FrameName(t);
-  const MeshFrame gt_frame = in.gt->LoadFrame(t);
-  const MeshFrame pred_frame = in.pred->LoadFrame(t);
-  const std::vector<Triangle>& gt_triangles = in.gt->Triangles();
+// The frame's meshes against their topologies (InputError naming the frame).
+void CheckFrameMeshes(const CdInput& in, const std::string& name, const MeshFrame& gt_frame,
+                      const MeshFrame& pred_frame) {
   const std::vector<Triangle>& pred_triangles = in.pred->Triangles();
-  ValidateMesh(TriangleMesh{gt_frame.vertices, gt_triangles, {}}, "GT frame " + name);
+  ValidateMesh(TriangleMesh{gt_frame.vertices, in.gt->Triangles(), {}}, "GT frame " + name);
   ValidateMesh(TriangleMesh{pred_frame.vertices, pred_triangles, {}}, "predicted frame " + name);
   if (in.gt_topology->num_vertices != 0 &&
       gt_frame.vertices.size() != in.gt_topology->num_vertices) {
@@ -160,9 +151,12 @@ FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
   if (pred_triangles.empty()) {
     throw InputError(fmt::format("predicted frame {}: the prediction has no triangles", name));
   }
-  const std::vector<Eigen::Vector3d> gt = ToDouble(gt_frame.vertices);
+}
 
-  // Alignment set.
+// The GT vertex ids ICP aligns (protocol 3.3, 3.7): a GT region, or the NoW crop of the frame.
+std::vector<uint32_t> AlignmentSet(const SequenceContext& ctx, const std::string& name,
+                                   const MeshFrame& gt_frame) {
+  const CdInput& in = *ctx.input;
   std::vector<uint32_t> align_ids;
   if (ctx.now_crop) {
     align_ids = NowCropVertices(gt_frame.vertices,
@@ -170,74 +164,163 @@ FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
   } else {
     align_ids = ctx.alignment_region;
     for (uint32_t v : align_ids) {
-      if (v >= gt.size()) {
+      if (v >= gt_frame.vertices.size()) {
         throw InputError(fmt::format("GT frame {}: alignment-set vertex {} but the mesh has {}",
-                                     name, v, gt.size()));
+                                     name, v, gt_frame.vertices.size()));
       }
     }
   }
   if (align_ids.empty()) {
-    throw InputError(
-        fmt::format("frame {}: the CD alignment set '{}' is empty", name, opt.alignment_set));
+    throw InputError(fmt::format("frame {}: the CD alignment set '{}' is empty", name,
+                                 ctx.options->alignment_set));
   }
-  std::vector<Eigen::Vector3d> align_gt(align_ids.size());
-  for (size_t i = 0; i < align_ids.size(); ++i) align_gt[i] = gt[align_ids[i]];
+  return align_ids;
+}
+
+// Protocol 3.2: the predicted keypoints onto the GT keypoints (identity in mode none).
+Sim3d KeypointAlignment(const CdInput& in, const CdOptions& opt, const std::string& name,
+                        const MeshFrame& gt_frame, const MeshFrame& pred_frame) {
+  if (opt.alignment == CdAlignment::kNone) return Sim3d{};
+  const auto pk = EvaluateKeypoints(*in.pred_topology, pred_frame.vertices, "predicted", name);
+  const auto gk = EvaluateKeypoints(*in.gt_topology, gt_frame.vertices, "GT", name);
+  return EstimateSimilarity(pk, gk, opt.alignment == CdAlignment::kSimilarity,
+                            fmt::format("frame {}: keypoint alignment", name))
+      .target_from_source;
+}
+
+// Protocol 3.3 (stopping rule in the header): refines r->gt_from_pred from the keypoint fit and
+// records iterations, convergence and the final msd; `m` ends with the matches of the final T.
+void RefineByIcp(const ClosestPointIndex& index, const CdOptions& opt, const std::string& name,
+                 const std::vector<Eigen::Vector3d>& gt, const std::vector<uint32_t>& align_ids,
+                 double hint_radius, int threads, CdFrameResult* r, Matches* m) {
+  Sim3d T = r->gt_from_pred;
+  QueryMatches(index, T, gt, align_ids, true, hint_radius, threads, m);
+  double msd = MeanSquared(m->distance);
+  if (opt.alignment == CdAlignment::kNone) {
+    r->converged = true;
+  } else {
+    std::vector<Eigen::Vector3d> align_gt(align_ids.size());
+    for (size_t i = 0; i < align_ids.size(); ++i) align_gt[i] = gt[align_ids[i]];
+    const bool with_scale = opt.alignment == CdAlignment::kSimilarity;
+    std::optional<SimilarityTarget> target;  // the alignment set, for every re-estimation
+    for (int k = 1; k <= opt.max_iterations; ++k) {
+      if (!target) target.emplace(align_gt, fmt::format("frame {}: ICP", name));
+      const Sim3d delta = EstimateSimilarity(m->point, *target, with_scale,
+                                             fmt::format("frame {}: ICP iteration {}", name, k))
+                              .target_from_source;
+      T = delta * T;
+      QueryMatches(index, T, gt, align_ids, true, hint_radius, threads, m);
+      const double next = MeanSquared(m->distance);
+      r->iterations = k;
+      const bool stop = msd - next <= opt.tolerance * msd;
+      msd = next;
+      if (stop) {
+        r->converged = true;
+        break;
+      }
+    }
+  }
+  r->gt_from_pred = T;
+  r->final_msd = msd;
+}
+
+// Seeding a closest-point query from the previous point pays off for mesh neighbours (vertex
+// orders are mostly spatially coherent): within twice the mean GT edge length.
+double SeedHintRadius(const std::vector<Eigen::Vector3d>& gt,
+                      const std::vector<Triangle>& gt_triangles) {
+  double edge_sum = 0;
+  for (const Triangle& tri : gt_triangles) {
+    for (int k = 0; k < 3; ++k) edge_sum += (gt[tri[k]] - gt[tri[(k + 1) % 3]]).norm();
+  }
+  return 2 * edge_sum / (3.0 * std::max<size_t>(gt_triangles.size(), 1));
+}
+
+// Optional: the angle between each queried GT vertex's normal and the normal of its closest
+// aligned predicted triangle, degrees (NaN where left out).
+std::vector<double> NormalErrorsDeg(const ClosestPointIndex& index, const Sim3d& T,
+                                    const std::vector<Eigen::Vector3d>& gt,
+                                    const std::vector<Triangle>& gt_triangles,
+                                    const std::vector<Triangle>& pred_triangles,
+                                    const std::vector<uint32_t>& triangle_of,
+                                    const std::vector<char>& done) {
+  const std::vector<Eigen::Vector3d> gt_normals = AreaWeightedNormals(gt, gt_triangles);
+  const std::vector<Eigen::Vector3d>& pv = index.Vertices();
+  std::vector<double> normal_deg(gt.size(), std::numeric_limits<double>::quiet_NaN());
+  for (size_t i = 0; i < gt.size(); ++i) {
+    if (!done[i]) continue;  // not queried: not reported
+    const Triangle& tri = pred_triangles[triangle_of[i]];
+    // A positive scale keeps directions: the normal of T(P) is R n.
+    const Eigen::Vector3d np =
+        T.rotation * (pv[tri[1]] - pv[tri[0]]).cross(pv[tri[2]] - pv[tri[0]]);
+    const Eigen::Vector3d& ng = gt_normals[i];
+    if (!(np.squaredNorm() > 0) || !(ng.squaredNorm() > 0)) continue;
+    normal_deg[i] = std::atan2(ng.cross(np).norm(), std::abs(ng.dot(np))) * kRadToDeg;
+  }
+  return normal_deg;
+}
+
+// Optional, the other direction: each predicted vertex used by a triangle, aligned, to the GT
+// surface, with the GT regions of its closest GT vertex.
+void PredictionToGtDistances(const SequenceContext& ctx, const ClosestPointIndex& index,
+                             const Sim3d& T, const std::vector<Eigen::Vector3d>& gt,
+                             const std::vector<Triangle>& gt_triangles,
+                             const std::vector<Triangle>& pred_triangles, size_t num_pred_vertices,
+                             int threads, FrameOutcome* out) {
+  const ClosestPointIndex gt_index(gt, gt_triangles);
+  std::vector<char> used(num_pred_vertices, 0);
+  for (const Triangle& tri : pred_triangles) {
+    for (uint32_t v : tri) used[v] = 1;
+  }
+  std::vector<uint32_t> ids;
+  for (uint32_t v = 0; v < used.size(); ++v) {
+    if (used[v]) ids.push_back(v);
+  }
+  const int n = static_cast<int>(ids.size());
+  out->pred_distances.resize(n);
+  out->pred_masks.resize(n);
+  const std::vector<Eigen::Vector3d>& pv = index.Vertices();
+#pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
+  for (int j = 0; j < n; ++j) {
+    const ClosestPoint c = gt_index.Query(T * pv[ids[j]]);
+    const Triangle& tri = gt_triangles[c.triangle];
+    int best = 0;
+    for (int k = 1; k < 3; ++k) {
+      if (c.bary[k] > c.bary[best]) best = k;
+    }
+    out->pred_distances[j] = c.distance;
+    out->pred_masks[j] = tri[best] < ctx.region_masks.size() ? ctx.region_masks[tri[best]] : 0;
+  }
+}
+
+// One evaluated frame (protocol 3.1-3.4): keypoint alignment, ICP, then the distances of the GT
+// vertices of the evaluated regions (every vertex in the export frame) to the aligned surface.
+FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
+  const CdInput& in = *ctx.input;
+  const CdOptions& opt = *ctx.options;
+  const int threads = ThreadCount(opt);
+  const std::string name = in.gt->FrameName(t);
+  const MeshFrame gt_frame = in.gt->LoadFrame(t);
+  const MeshFrame pred_frame = in.pred->LoadFrame(t);
+  const std::vector<Triangle>& gt_triangles = in.gt->Triangles();
+  const std::vector<Triangle>& pred_triangles = in.pred->Triangles();
+  CheckFrameMeshes(in, name, gt_frame, pred_frame);
+  const std::vector<Eigen::Vector3d> gt = ToDouble(gt_frame.vertices);
+  const std::vector<uint32_t> align_ids = AlignmentSet(ctx, name, gt_frame);
 
   FrameOutcome out;
   CdFrameResult& r = out.result;
   r.frame = static_cast<int>(t);
   r.frame_name = name;
   r.alignment_size = align_ids.size();
-
-  // 1. Keypoint alignment.
-  const bool with_scale = opt.alignment == CdAlignment::kSimilarity;
-  Sim3d T;
-  if (opt.alignment != CdAlignment::kNone) {
-    const auto pk = EvaluateKeypoints(*in.pred_topology, pred_frame.vertices, "predicted", name);
-    const auto gk = EvaluateKeypoints(*in.gt_topology, gt_frame.vertices, "GT", name);
-    T = EstimateSimilarity(pk, gk, with_scale, fmt::format("frame {}: keypoint alignment", name))
-            .target_from_source;
-  }
+  r.gt_from_pred = KeypointAlignment(in, opt, name, gt_frame, pred_frame);
 
   const ClosestPointIndex index(ToDouble(pred_frame.vertices), pred_triangles);
-
-  // 2. ICP (stopping rule in the header).
-  // Seeding from the previous point pays off for mesh neighbours (vertex orders are mostly
-  // spatially coherent): within twice the mean GT edge length.
-  double edge_sum = 0;
-  for (const Triangle& tri : gt_triangles) {
-    for (int k = 0; k < 3; ++k) edge_sum += (gt[tri[k]] - gt[tri[(k + 1) % 3]]).norm();
-  }
-  const double hint_radius = 2 * edge_sum / (3.0 * std::max<size_t>(gt_triangles.size(), 1));
+  const double hint_radius = SeedHintRadius(gt, gt_triangles);
   Matches m;
-  QueryMatches(index, T, gt, align_ids, true, hint_radius, threads, &m);
-  double msd = MeanSquared(m.distance);
-  if (opt.alignment == CdAlignment::kNone) {
-    r.converged = true;
-  } else {
-    std::optional<SimilarityTarget> target;  // the alignment set, for every re-estimation
-    for (int k = 1; k <= opt.max_iterations; ++k) {
-      if (!target) target.emplace(align_gt, fmt::format("frame {}: ICP", name));
-      const Sim3d delta = EstimateSimilarity(m.point, *target, with_scale,
-                                             fmt::format("frame {}: ICP iteration {}", name, k))
-                              .target_from_source;
-      T = delta * T;
-      QueryMatches(index, T, gt, align_ids, true, hint_radius, threads, &m);
-      const double next = MeanSquared(m.distance);
-      r.iterations = k;
-      const bool stop = msd - next <= opt.tolerance * msd;
-      msd = next;
-      if (stop) {
-        r.converged = true;
-        break;
-      }
-    }
-  }
-  r.gt_from_pred = T;
-  r.final_msd = msd;
+  RefineByIcp(index, opt, name, gt, align_ids, hint_radius, threads, &r, &m);
+  const Sim3d& T = r.gt_from_pred;
 
-  // 3. Distances of the reported GT vertices (the alignment set's are those of the last ICP
-  // query).
+  // Distances of the reported GT vertices (the alignment set's are those of the last ICP query).
   out.distances.assign(gt.size(), std::numeric_limits<double>::quiet_NaN());
   std::vector<uint32_t> triangle_of(gt.size(), 0);
   std::vector<char> done(gt.size(), 0);
@@ -261,51 +344,13 @@ FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
   }
 
   if (opt.normal_error) {
-    const std::vector<Eigen::Vector3d> gt_normals = AreaWeightedNormals(gt, gt_triangles);
-    const std::vector<Eigen::Vector3d>& pv = index.Vertices();
-    out.normal_deg.assign(gt.size(), std::numeric_limits<double>::quiet_NaN());
-    for (size_t i = 0; i < gt.size(); ++i) {
-      if (!done[i]) continue;  // not queried: not reported
-      const Triangle& tri = pred_triangles[triangle_of[i]];
-      // A positive scale keeps directions: the normal of T(P) is R n.
-      const Eigen::Vector3d np =
-          T.rotation * (pv[tri[1]] - pv[tri[0]]).cross(pv[tri[2]] - pv[tri[0]]);
-      const Eigen::Vector3d& ng = gt_normals[i];
-      if (!(np.squaredNorm() > 0) || !(ng.squaredNorm() > 0)) continue;
-      out.normal_deg[i] = std::atan2(ng.cross(np).norm(), std::abs(ng.dot(np))) * kRadToDeg;
-    }
+    out.normal_deg = NormalErrorsDeg(index, T, gt, gt_triangles, pred_triangles, triangle_of, done);
   }
-
   if (opt.symmetric) {
-    const ClosestPointIndex gt_index(gt, gt_triangles);
-    std::vector<char> used(pred_frame.vertices.size(), 0);
-    for (const Triangle& tri : pred_triangles) {
-      for (uint32_t v : tri) used[v] = 1;
-    }
-    std::vector<uint32_t> ids;
-    for (uint32_t v = 0; v < used.size(); ++v) {
-      if (used[v]) ids.push_back(v);
-    }
-    const int n = static_cast<int>(ids.size());
-    out.pred_distances.resize(n);
-    out.pred_masks.resize(n);
-    const std::vector<Eigen::Vector3d>& pv = index.Vertices();
-#pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
-    for (int j = 0; j < n; ++j) {
-      const ClosestPoint c = gt_index.Query(T * pv[ids[j]]);
-      const Triangle& tri = gt_triangles[c.triangle];
-      int best = 0;
-      for (int k = 1; k < 3; ++k) {
-        if (c.bary[k] > c.bary[best]) best = k;
-      }
-      out.pred_distances[j] = c.distance;
-      out.pred_masks[j] = tri[best] < ctx.region_masks.size() ? ctx.region_masks[tri[best]] : 0;
-    }
+    PredictionToGtDistances(ctx, index, T, gt, gt_triangles, pred_triangles,
+                            pred_frame.vertices.size(), threads, &out);
   }
-
-  if (in.export_frame == static_cast<int>(t)) {
-    r.distances.assign(out.distances.begin(), out.distances.end());
-  }
+  if (export_all) r.distances.assign(out.distances.begin(), out.distances.end());
   return out;
 }
 
@@ -353,10 +398,10 @@ CdSequenceResult ComputeCdSequence(const CdInput& input, const CdOptions& option
     throw std::invalid_argument("ComputeCdSequence: gt, pred and both topologies are required");
   }
   if (options.frame_step < 1) {
-    throw UsageError(fmt::format("CD frame step {} must be >= 1", options.frame_step));
+    throw std::invalid_argument(fmt::format("CD frame step {} must be >= 1", options.frame_step));
   }
   if (options.max_iterations < 0 || !(options.tolerance >= 0)) {
-    throw UsageError(
+    throw std::invalid_argument(
         fmt::format("CD ICP options: max_iterations {} must be >= 0 and tolerance {} "
                     ">= 0",
                     options.max_iterations, options.tolerance));
@@ -386,7 +431,7 @@ CdSequenceResult ComputeCdSequence(const CdInput& input, const CdOptions& option
         std::unique(ctx.alignment_region.begin(), ctx.alignment_region.end()),
         ctx.alignment_region.end());
   } else {
-    throw UsageError(
+    throw std::invalid_argument(
         fmt::format("CD alignment set '{}': expected \"region:<name>\" or \"now_crop\"", set));
   }
 
@@ -469,61 +514,6 @@ CdSequenceResult ComputeCdSequence(const CdInput& input, const CdOptions& option
     }
   }
   return result;
-}
-
-void WriteErrorPly(const std::string& path, const std::vector<Eigen::Vector3f>& vertices,
-                   const std::vector<Triangle>& triangles, const std::vector<float>& errors,
-                   double color_max) {
-  static_assert(std::endian::native == std::endian::little, "the PLY writer assumes little endian");
-  if (errors.size() != vertices.size()) {
-    throw InputError(
-        fmt::format("{}: {} errors for {} vertices", path, errors.size(), vertices.size()));
-  }
-  if (!(color_max > 0)) {
-    color_max = 0;
-    for (float e : errors) {
-      if (std::isfinite(e)) color_max = std::max(color_max, static_cast<double>(e));
-    }
-    if (!(color_max > 0)) color_max = 1;
-  }
-  cv::Mat levels(1, static_cast<int>(std::max<size_t>(errors.size(), 1)), CV_8UC1, cv::Scalar(0));
-  for (size_t i = 0; i < errors.size(); ++i) {
-    const double x = std::isfinite(errors[i]) ? std::clamp(errors[i] / color_max, 0.0, 1.0) : 0.0;
-    levels.at<uint8_t>(0, static_cast<int>(i)) = static_cast<uint8_t>(std::lround(255 * x));
-  }
-  cv::Mat colours;
-  cv::applyColorMap(levels, colours, cv::COLORMAP_TURBO);  // BGR
-
-  std::ofstream file(path, std::ios::binary);
-  if (!file) throw InputError(fmt::format("{}: cannot open for writing", path));
-  file << "ply\nformat binary_little_endian 1.0\n"
-       << "comment per-vertex scan-to-mesh distance; colour = TURBO(error / " << color_max << ")\n"
-       << "element vertex " << vertices.size() << "\n"
-       << "property float x\nproperty float y\nproperty float z\nproperty float error\n"
-       << "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-       << "element face " << triangles.size() << "\n"
-       << "property list uchar uint vertex_indices\nend_header\n";
-  std::vector<char> buffer;
-  buffer.reserve(vertices.size() * 19 + triangles.size() * 13);
-  auto put = [&buffer](const void* data, size_t n) {
-    const char* c = static_cast<const char*>(data);
-    buffer.insert(buffer.end(), c, c + n);
-  };
-  for (size_t i = 0; i < vertices.size(); ++i) {
-    put(vertices[i].data(), 3 * sizeof(float));
-    put(&errors[i], sizeof(float));
-    const cv::Vec3b bgr = colours.at<cv::Vec3b>(0, static_cast<int>(i));
-    uint8_t rgb[3] = {bgr[2], bgr[1], bgr[0]};
-    if (!std::isfinite(errors[i])) rgb[0] = rgb[1] = rgb[2] = 128;
-    put(rgb, 3);
-  }
-  for (const Triangle& t : triangles) {
-    const uint8_t three = 3;
-    put(&three, 1);
-    put(t.data(), 3 * sizeof(uint32_t));
-  }
-  file.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-  if (!file) throw InputError(fmt::format("{}: write failed", path));
 }
 
 }  // namespace ssme

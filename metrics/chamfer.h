@@ -1,7 +1,7 @@
 #pragma once
 
 // Scan-to-mesh distance ("chamfer distance" in the FlowFace paper) after NoW-style alignment,
-// SPEC 3. Per evaluated frame t (t = 0, k, 2k, ... with k = frame_step; frames the prediction
+// protocol 3. Per evaluated frame t (t = 0, k, 2k, ... with k = frame_step; frames the prediction
 // lacks are skipped and listed):
 //   1. T0 = Umeyama fit of the 7 predicted keypoints onto the 7 GT keypoints (metrics/alignment.h):
 //      similarity, or rigid (no scale); mode none: T = identity and no ICP.
@@ -9,8 +9,8 @@
 //        msd(T) = mean_{i in A} dist(g_i, T(P))^2, q_i = the closest point of g_i on T(P);
 //        msd_0 = msd(T0); for k = 1..max_iterations: T_k = umeyama(q -> g) ∘ T_{k-1};
 //        stop at the first k with msd_{k-1} - msd_k <= tolerance * msd_{k-1} (a rise included;
-//        "<=" so that an exact fit, msd 0, stops). The result is T_k, the last transform (SPEC
-//        3.3), iterations = k, converged = true; if no k stops, T_{max_iterations} with
+//        "<=" so that an exact fit, msd 0, stops). The result is T_k, the last transform
+//        (protocol 3.3), iterations = k, converged = true; if no k stops, T_{max_iterations} with
 //        converged = false. The re-estimation uses the same mode (similarity or rigid) and the
 //        same degeneracy rules as the keypoint step.
 //   3. d_i = dist(g_i, T(P)) with the final T for every GT vertex i of an evaluated region (the
@@ -28,11 +28,11 @@
 // Statistics per region r and sequence, pooled over the GT vertices of r in all evaluated frames:
 // mean, median (even count: the mean of the two middle values) and population std
 // (sqrt(mean (d - mean)^2)). One-directional (GT to prediction), as in NoW. A region the
-// prediction's topology does not declare gets null with a reason (SPEC 3.4); so does a region the
-// GT topology lacks, or, with no evaluated frame, every region.
+// prediction's topology does not declare gets null with a reason (protocol 3.4); so does a region
+// the GT topology lacks, or, with no evaluated frame, every region.
 //
 // Alignment sets: "region:<name>" (default "region:face"): the GT vertices of that region.
-// "now_crop" (issue 4.5): with L0..L6 the GT keypoints of the frame (SPEC 3.1 order),
+// "now_crop": with L0..L6 the GT keypoints of the frame (protocol 3.1 order),
 //   m = (L1 + L2)/2, centre = L4 + 0.3 (m - L4), radius = 1.4 (|L0 - L3| + |m - L4|) / 2,
 //   A = the GT vertices with |g - centre| <= radius.
 //
@@ -40,12 +40,12 @@
 //   symmetric: (mean GT->P + mean P->GT) / 2. The P->GT direction takes the vertices of T(P) used
 //     by a triangle, their distance to the GT surface G, and assigns each to the regions of the GT
 //     vertex with the largest barycentric weight of its closest GT triangle (ties: the first of
-//     the triangle's vertices, as SPEC 2.4 does for pixels). Null when no predicted vertex falls
-//     in the region.
+//     the triangle's vertices, as protocol 2.4 does for pixels). Null when no predicted vertex
+//     falls in the region.
 //   normal_error: mean over GT vertices of the angle (degrees) between the GT vertex normal
 //     (area-weighted: the sum of the adjacent triangles' cross products) and the normal of the
 //     T(P) triangle holding the closest point: atan2(|n_g x n_p|, |n_g . n_p|), in [0, 90].
-//     Sign-insensitive because triangles are two-sided (SPEC 1) and methods differ in winding.
+//     Sign-insensitive because triangles are two-sided (protocol 1) and methods differ in winding.
 //     Vertices whose GT normal or predicted triangle normal has zero length are left out.
 //
 // Determinism: per-vertex results are written per index (OpenMP over vertices) and every sum is
@@ -71,7 +71,7 @@ struct CdOptions {
   int frame_step = 1;  // evaluate every k-th frame
   int max_iterations = 200;
   double tolerance = 1e-4;
-  // Alignment set: "region:<name>" (default "region:face") or "now_crop" (issue 4.5).
+  // Alignment set: "region:<name>" (default "region:face") or "now_crop".
   std::string alignment_set = "region:face";
   bool symmetric = false;     // also report the bidirectional chamfer distance
   bool normal_error = false;  // also report the mean normal angle error (degrees)
@@ -104,12 +104,12 @@ struct CdRegionResult {
 
 struct CdInput {
   const FrameSource* gt = nullptr;          // every frame present
-  const FrameSource* pred = nullptr;        // missing frames are skipped (SPEC 3.3)
+  const FrameSource* pred = nullptr;        // missing frames are skipped (protocol 3.3)
   const Topology* gt_topology = nullptr;    // regions and keypoints7 of the GT
   const Topology* pred_topology = nullptr;  // keypoints7 of the prediction; its regions declare
-                                            // which GT regions get a number (SPEC 3.4)
+                                            // which GT regions get a number (protocol 3.4)
   std::vector<std::string> regions;         // GT regions to report, in this order
-  int export_frame = -1;  // keep that frame's per-vertex distances in the result (issue 4.4)
+  int export_frame = -1;                    // keep that frame's per-vertex distances in the result
 };
 
 struct CdSequenceResult {
@@ -122,17 +122,9 @@ struct CdSequenceResult {
 // empty alignment set, or inconsistent vertex counts, naming the frame.
 CdSequenceResult ComputeCdSequence(const CdInput& input, const CdOptions& options);
 
-// The NoW crop of issue 4.5 from the seven GT keypoints (SPEC 3.1 order): the GT vertex ids
+// The NoW crop (protocol 3.7) from the seven GT keypoints (protocol 3.1 order): the GT vertex ids
 // within the crop sphere, ascending.
 std::vector<uint32_t> NowCropVertices(const std::vector<Eigen::Vector3f>& gt_vertices,
                                       const std::vector<Eigen::Vector3d>& gt_keypoints7);
-
-// Writes a binary little-endian PLY of the mesh with per-vertex float property "error" and
-// uchar red/green/blue from OpenCV's TURBO colour map of error / color_max clamped to [0, 1]
-// (color_max <= 0: the largest error). NaN errors are grey. InputError if the file cannot be
-// written or the sizes differ.
-void WriteErrorPly(const std::string& path, const std::vector<Eigen::Vector3f>& vertices,
-                   const std::vector<Triangle>& triangles, const std::vector<float>& errors,
-                   double color_max = 0);
 
 }  // namespace ssme

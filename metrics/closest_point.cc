@@ -228,11 +228,8 @@ RTCDevice SharedDevice() {
 struct QueryState {
   // Per triangle (centroid, radius) of a sphere holding it: a cheap lower bound of the distance.
   QueryState(const std::vector<Eigen::Vector4d>& spheres_, const PreparedTriangle* prepared_,
-             const Eigen::Vector3d& p_, double extent)
-      : spheres(&spheres_),
-        prepared(prepared_),
-        p(p_),
-        margin(1e-6 * (extent + p_.cwiseAbs().maxCoeff())) {}
+             const Eigen::Vector3d& p_)
+      : spheres(&spheres_), prepared(prepared_), p(p_), margin(1e-6 * p_.cwiseAbs().maxCoeff()) {}
 
   // One Embree point query of radius Radius(radius) around p with `callback`.
   void Run(RTCScene scene, double radius, RTCPointQueryFunction callback) {
@@ -250,7 +247,9 @@ struct QueryState {
   const std::vector<Eigen::Vector4d>* spheres;
   const PreparedTriangle* prepared;
   Eigen::Vector3d p;
-  double margin;  // absolute radius margin for float rounding of the BVH and the query point
+  // Absolute radius margin for the float rounding of the query point; Radius adds that of the
+  // BVH boxes within the radius.
+  double margin;
   TrianglePoint best;
   double best_d2 = std::numeric_limits<double>::infinity();
   uint32_t best_triangle = kNoTriangle;
@@ -267,8 +266,11 @@ struct QueryState {
     }
     return std::sqrt(d2);
   }
-  // A search radius that still contains every triangle at distance <= d in exact arithmetic.
-  float Radius(double d) const { return static_cast<float>(d * (1 + 1e-5) + margin); }
+  // A search radius that still contains every triangle at distance <= d in exact arithmetic. A
+  // box bound that the float rounding of a vertex moves past a point q within d of p is a
+  // coordinate of magnitude <= |q| <= |p| + d, moved by <= 2^-24 of it: the margin is local, so
+  // a far-away vertex elsewhere (a broken prediction) does not widen every query.
+  float Radius(double d) const { return static_cast<float>(d * (1 + 1e-5 + 1e-6) + margin); }
 
   // QueryNear's collection: every triangle within `collect_radius` (exact), and the best.
   double collect_radius = -1;
@@ -310,6 +312,23 @@ bool PointQueryCallback(RTCPointQueryFunctionArguments* args) {
   return false;
 }
 
+// The diagonal of the box from the 1st to the 99th percentile of each coordinate (the whole box
+// below 100 vertices).
+double RobustDiagonal(const std::vector<Eigen::Vector3d>& vertices) {
+  const size_t n = vertices.size();
+  const size_t cut = n >= 100 ? n / 100 : 0;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  std::vector<double> values(n);
+  for (int axis = 0; axis < 3; ++axis) {
+    for (size_t i = 0; i < n; ++i) values[i] = vertices[i][axis];
+    std::nth_element(values.begin(), values.begin() + cut, values.end());
+    const double lo = values[cut];
+    std::nth_element(values.begin(), values.begin() + (n - 1 - cut), values.end());
+    size[axis] = values[n - 1 - cut] - lo;
+  }
+  return size.norm();
+}
+
 }  // namespace
 
 struct ClosestPointIndex::Impl {
@@ -321,9 +340,11 @@ struct ClosestPointIndex::Impl {
   std::vector<Eigen::Vector4d> spheres;
   std::vector<PreparedTriangle> prepared;
   std::unique_ptr<KdTree> kdtree;
-  double extent = 0;       // max |coordinate| of the vertices
-  double diagonal = 0;     // of the bounding box
-  double near_margin = 0;  // QueryNear's radius slack: 1e-3 of the bounding-box diagonal
+  // The diagonal of the box holding the 1st to 99th percentile of the vertices' coordinates per
+  // axis: the mesh's size, unmoved by a few far-away vertices, which must not make every query
+  // of a frame slow.
+  double diagonal = 0;
+  double near_margin = 0;  // QueryNear's radius slack: 1e-3 of the diagonal
 
   ~Impl() {
     if (scene != nullptr) rtcReleaseScene(scene);
@@ -338,14 +359,8 @@ ClosestPointIndex::ClosestPointIndex(std::vector<Eigen::Vector3d> vertices,
     if (!vertices_[i].allFinite()) {
       throw InputError(fmt::format("closest point: vertex {} is not finite", i));
     }
-    impl_->extent = std::max(impl_->extent, vertices_[i].cwiseAbs().maxCoeff());
   }
-  Eigen::Vector3d lo = vertices_[0], hi = vertices_[0];
-  for (const Eigen::Vector3d& v : vertices_) {
-    lo = lo.cwiseMin(v);
-    hi = hi.cwiseMax(v);
-  }
-  impl_->diagonal = (hi - lo).norm();
+  impl_->diagonal = RobustDiagonal(vertices_);
   impl_->near_margin = 1e-3 * impl_->diagonal;
   std::vector<char> used(vertices_.size(), 0);
   for (size_t f = 0; f < triangles_.size(); ++f) {
@@ -470,7 +485,7 @@ ClosestPoint ClosestPointIndex::QueryNear(const Eigen::Vector3d& p, NearCache* c
       // Slack of the gradient bound: its error is ~2 |dq| + |dq| moved / dist(centre, g) for
       // an error dq of the closest point on g, which direction_min and well_shaped keep tiny,
       // plus 1e-7 moved for the float rounding of the gradient.
-      const double gradient_slack = cache->slack + 1e-3 * moved + 1e-8 * impl_->diagonal;
+      const double gradient_slack = cache->slack + 1e-3 * moved + cache->gradient_floor;
       for (const NearTriangle& g : cache->triangles) {
         if (g.distance - moved > best_d + cache->slack) break;
         if (g.triangle == cache->last) continue;
@@ -502,20 +517,27 @@ ClosestPoint ClosestPointIndex::QueryNear(const Eigen::Vector3d& p, NearCache* c
 ClosestPoint ClosestPointIndex::RebuildNear(const Eigen::Vector3d& p, double upper_bound,
                                             NearCache* cache) const {
   // A ball query around p collecting every triangle within the new radius.
-  QueryState state(impl_->spheres, impl_->prepared.data(), p, impl_->extent);
-  const double magnitude = impl_->extent + p.cwiseAbs().maxCoeff();
+  QueryState state(impl_->spheres, impl_->prepared.data(), p);
   // The margin trades the rebuild rate against the ball size; 1e-3 of the diagonal is the
   // optimum on bench_chamfer (0.7e-3 to 3e-3 and radii growing with the drift cost more).
   cache->centre = p;
   cache->radius = upper_bound + impl_->near_margin;
-  // Far above the rounding of distances between points of this magnitude (~1e-16 relative;
-  // |p| <= |centre| + radius while the cache is used), far below any distance that matters.
-  cache->slack = 1e-10 * (magnitude + cache->radius);
   cache->triangles.clear();
   state.collect_radius = cache->radius;
   state.direction_min = 1e-6 * impl_->diagonal;
   state.collected = &cache->triangles;
   state.Run(impl_->scene, cache->radius, CollectCallback);
+  // The magnitude of the coordinates the cached distances are computed from: the query's and
+  // those of the collected triangles (a triangle reaching far away rounds at its own scale).
+  double magnitude = p.cwiseAbs().maxCoeff() + cache->radius;
+  for (const NearTriangle& g : cache->triangles) {
+    const Eigen::Vector4d& sphere = impl_->spheres[g.triangle];
+    magnitude = std::max(magnitude, sphere.head<3>().cwiseAbs().maxCoeff() + sphere[3]);
+  }
+  // Far above the rounding of distances between points of this magnitude (~1e-16 relative;
+  // |p| <= |centre| + radius while the cache is used), far below any distance that matters.
+  cache->slack = 1e-10 * magnitude;
+  cache->gradient_floor = 1e-8 * magnitude;
   if (state.best_triangle == kNoTriangle ||
       state.best_d2 > upper_bound * upper_bound * (1 + 1e-9)) {
     // Not reached (the ball holds a triangle within upper_bound); never return a wrong answer.
@@ -534,7 +556,7 @@ ClosestPoint ClosestPointIndex::RebuildNear(const Eigen::Vector3d& p, double upp
 ClosestPoint ClosestPointIndex::QueryWithRadius(const Eigen::Vector3d& p,
                                                 double upper_bound) const {
   if (!p.allFinite()) throw InputError("closest point: the query point is not finite");
-  QueryState state(impl_->spheres, impl_->prepared.data(), p, impl_->extent);
+  QueryState state(impl_->spheres, impl_->prepared.data(), p);
   state.Run(impl_->scene, upper_bound, PointQueryCallback);
   if (state.best_triangle == kNoTriangle) {
     // Not reached for a finite query (the radius bounds the distance); kept so that no input

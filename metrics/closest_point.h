@@ -1,6 +1,7 @@
 #pragma once
 
-// Exact closest point on a triangle mesh (point-to-triangle, not point-to-vertex; SPEC 3.3, 3.4).
+// Exact closest point on a triangle mesh (point-to-triangle, not point-to-vertex;
+// protocol 3.3, 3.4).
 //
 // For a query p and mesh M = union of triangles T_f, returns q = argmin_{x in M} |p - x|, the
 // triangle f containing q, barycentrics b with q = b0 A + b1 B + b2 C, and |p - q|. Distances are
@@ -80,16 +81,19 @@ class ClosestPointIndex {
   // triangle within distance `radius` of the centre, ascending by (distance, id).
   struct NearCache {
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-    double radius = -1;  // < 0: empty
-    double slack = 0;    // absolute allowance for rounding in the bound tests
-    uint32_t last = 0;   // the triangle of the previous answer
+    double radius = -1;         // < 0: empty
+    double slack = 0;           // absolute allowance for rounding in the bound tests
+    double gradient_floor = 0;  // and for the error of the cached gradients
+    uint32_t last = 0;          // the triangle of the previous answer
     std::vector<NearTriangle> triangles;
   };
   // Same answer as Query(p) (exact, same tie rule), for a point that moves little between calls
   // (ICP). With u = dist(p, last) and m = |p - centre|: if m + u <= radius, every triangle within
   // u of p is in the list, and since dist(p, g) >= dist(centre, g) - m only its head (up to
   // dist(centre, g) - m > best so far) is tested, typically 1-2 triangles; otherwise the cache is
-  // rebuilt around p with radius u + 1e-3 * (bounding-box diagonal) by a ball query.
+  // rebuilt around p with radius u + 1e-3 * (the mesh's diagonal, from the 1st to 99th
+  // percentile of its coordinates, so that a few far-away vertices do not inflate it) by a ball
+  // query.
   ClosestPoint QueryNear(const Eigen::Vector3d& p, NearCache* cache) const;
 
   const std::vector<Eigen::Vector3d>& Vertices() const { return vertices_; }

@@ -366,7 +366,7 @@ class MeshRays {
 // a packet always holds two neighbouring rows of the tile. Against one rtcIntersect1M of the
 // tile's rays, this skips Embree's AOS-to-SOA gather and scatter on every ray, and the
 // prediction's packets stay square rather than compacted: Embree alone casts the engine's rays
-// at ~119-130 M rays/s this way against ~93-104 M rays/s (bench_ssme --embree-only, session 9).
+// at ~119-130 M rays/s this way against ~93-104 M rays/s (bench_ssme --embree-only).
 class TileStream {
  public:
   TileStream(const MeshRays& mesh, size_t cols) : mesh_(mesh), cols_(cols) {
@@ -599,7 +599,7 @@ void PairCast::CastRows(int row0, int row1, Streams* s, RayHit* gt_rows, RayHit*
       s->gt.Fill(ta, tb, ea, eb, ~uint64_t{0});
       const uint64_t gt_hit = s->gt.Cast(gt_tile, &rays[0], m.gt_triangles_wanted);
       if (!s->pred) continue;
-      // The prediction's rays only where the GT hit (SPEC 2.1 compares flows there only), in
+      // The prediction's rays only where the GT hit (protocol 2.1 compares flows there only), in
       // the part of the tile inside the prediction's rect.
       const int pa0 = std::max(ta, pr.a0), pa1 = std::min(ea, pr.a1);
       const int pb0 = std::max(tb, pr.b0), pb1 = std::min(eb, pr.b1);

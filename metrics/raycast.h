@@ -1,13 +1,13 @@
 #pragma once
 
-// Primary-ray casting with Embree 3 for the surface sampling step of SSME (SPEC 2.1).
+// Primary-ray casting with Embree 3 for the surface sampling step of SSME (protocol 2.1).
 //
 // Rays live in VIEW space (core/camera.h): the camera frame for a pinhole camera, screen space
 // (u, v, depth) for an orthographic one. A mesh is moved to view space once per frame and its
 // Embree scene is built (or refitted, TrackedScene) there; barycentric coordinates are invariant
-// under that affine map, so a hit in view space is the hit of SPEC 2.1.
+// under that affine map, so a hit in view space is the hit of protocol 2.1.
 //   pinhole:       origin 0, direction (x', y', 1), (x', y') = undistort((u - cx)/fx, (v - cy)/fy);
-//                  a pixel whose undistortion does not converge is a miss (SPEC 2.6).
+//                  a pixel whose undistortion does not converge is a miss (protocol 2.6).
 //   orthographic:  origin (u, v, zmin - 1), direction (0, 0, 1), zmin = the smallest view depth of
 //                  the mesh, so every surface point lies in front of the origin.
 // The nearest hit is taken, triangles are two-sided (Embree does not cull), tnear = 0.
@@ -26,8 +26,8 @@
 
 namespace ssme {
 
-// The sample grid of SPEC 1: sample (a, b) sits at pixel (u, v) = (s a + (s-1)/2, s b + (s-1)/2),
-// for all a, b with u <= W-1, v <= H-1.
+// The sample grid of protocol 1: sample (a, b) sits at pixel (u, v) = (s a + (s-1)/2, s b +
+// (s-1)/2), for all a, b with u <= W-1, v <= H-1.
 struct SampleGrid {
   SampleGrid(int image_width, int image_height, int stride);
   int image_width = 0, image_height = 0;
@@ -167,7 +167,7 @@ struct PairCastStats {
   CastStats gt, pred;
 };
 
-// The GT's and the prediction's rays of one frame. SPEC 2.1 needs the prediction's hit only at
+// The GT's and the prediction's rays of one frame. protocol 2.1 needs the prediction's hit only at
 // the samples the GT hit, so the prediction's rays are cast exactly there:
 //   gt:   as CastRays(gt).
 //   pred: rect = (the rect CastRays(pred) would use) clipped to gt.rect (empty without a

@@ -611,17 +611,22 @@ SSME_ALWAYS_INLINE void FusedRun(const FrameWork& w, const PixelRun& run, Thread
   }
 }
 
-SSME_KERNEL_CLONES
-// The block's hits: sample (a, b)'s at gt_rows[(b - kBlockRows block) * grid.cols + a] (and
-// pred_rows), as PairCast::CastRows writes them.
-void ProcessBlock(const FrameWork& w, int block, const RayHit* gt_rows, const RayHit* pred_rows,
-                  BlockPartial* part, ThreadScratch* s) {
+// A block's sums start at zero, and its region-mask slots empty.
+SSME_ALWAYS_INLINE void StartBlock(BlockPartial* part, ThreadScratch* s) {
   part->Reset();
   s->masks.clear();
   s->mask_gt.clear();
   s->mask_both.clear();
   s->mask_sum.clear();
   s->mask_count.clear();
+}
+
+SSME_KERNEL_CLONES
+// The block's hits: sample (a, b)'s at gt_rows[(b - kBlockRows block) * grid.cols + a] (and
+// pred_rows), as PairCast::CastRows writes them.
+void ProcessBlock(const FrameWork& w, int block, const RayHit* gt_rows, const RayHit* pred_rows,
+                  BlockPartial* part, ThreadScratch* s) {
+  StartBlock(part, s);
   const SampleGrid& grid = *w.grid;
   const int nh = w.nh, hmax = w.hmax, npad = w.npad, nh_pad = w.nh_pad;
   const int b_begin = std::max(block * kBlockRows, w.gt_rect.b0);
@@ -670,7 +675,7 @@ void ProcessBlock(const FrameWork& w, int block, const RayHit* gt_rows, const Ra
       const RayHit& g = gt_rows[in_block];
       if (g.prim == kNoHit) continue;
       const Triangle& gtri = w.gt_tris[g.prim];
-      // Region: the vertex with the largest weight, ties to the first (SPEC 2.4); that is the
+      // Region: the vertex with the largest weight, ties to the first (protocol 2.4); that is the
       // triangle's own mask when its three vertices share one.
       const uint64_t tri_mask = w.tri_regions[g.prim];
       uint32_t mask = static_cast<uint32_t>(tri_mask);
@@ -777,192 +782,268 @@ void ProcessBlock(const FrameWork& w, int block, const RayHit* gt_rows, const Ra
   }
 }
 
-}  // namespace
-
-SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& options) {
+// Throws for inputs the engine cannot evaluate (protocol 6.4: InputError for data, invalid_argument
+// for options the caller validates).
+void CheckSsmeInput(const SsmeInput& input, const SsmeOptions& options) {
   if (input.gt == nullptr || input.pred == nullptr) {
     throw std::invalid_argument("ComputeSsme: gt and pred sources are required");
   }
   const FrameSource& gt = *input.gt;
-  const FrameSource& pred = *input.pred;
   const size_t num_frames = gt.NumFrames();
-  if (pred.NumFrames() != num_frames) {
+  if (input.pred->NumFrames() != num_frames) {
     throw InputError(fmt::format("prediction has {} frame slots, the GT sequence has {} frames",
-                                 pred.NumFrames(), num_frames));
+                                 input.pred->NumFrames(), num_frames));
   }
   if (input.width <= 0 || input.height <= 0) {
     throw InputError(fmt::format("invalid evaluation image size {}x{}", input.width, input.height));
   }
-  if (options.num_windows < 1) throw UsageError("the number of windows N_H must be >= 1");
-  if (options.stride < 1) throw UsageError("the pixel stride must be >= 1");
-  const int num_regions = static_cast<int>(input.regions.size());
-  if (num_regions > 32) throw InputError("at most 32 regions are supported");
-  const uint32_t region_bits = num_regions == 32 ? 0xFFFFFFFFu : ((uint32_t{1} << num_regions) - 1);
+  if (options.num_windows < 1) {
+    throw std::invalid_argument("the number of windows N_H must be >= 1");
+  }
+  if (options.stride < 1) throw std::invalid_argument("the pixel stride must be >= 1");
+  if (input.regions.size() > 32) throw InputError("at most 32 regions are supported");
   for (size_t t = 0; t < num_frames; ++t) {
     if (!gt.HasFrame(t)) throw InputError(fmt::format("GT frame {} is missing", gt.FrameName(t)));
   }
+}
 
-  const int nh = options.num_windows;
-  // N_H + 1 live frames; at least kFixedSlots slots (see kFixedStride).
-  const int slots = std::max(nh + 1, kFixedSlots);
-  const int threads = options.num_threads > 0 ? options.num_threads : omp_get_max_threads();
-  const SampleGrid grid(input.width, input.height, options.stride);
+// Per GT triangle: whether a vertex is in some region, and the region mask its three vertices
+// share, or kMixedRegions.
+//  - A GT pixel on a triangle with no vertex in a region belongs to no region (protocol 2.4
+//    labels it by one of its triangle's vertices), so unless its frame has an error map it needs
+//    no predicted ray: the cast skips it (PairCast).
+//  - With a shared mask a pixel gets its regions with one load instead of finding the vertex of
+//    largest weight, with the same masks (carry+compare ~3% faster on bench_ssme).
+struct GtTriangleRegions {
+  std::vector<uint8_t> in_region;
+  std::vector<uint64_t> shared_mask;
+};
 
-  SsmeSequenceResult result;
-  for (size_t t = 0; t < num_frames; ++t) {
-    if (!pred.HasFrame(t)) result.missing_frames.push_back(t);
+GtTriangleRegions ClassifyGtTriangles(const std::vector<Triangle>& triangles,
+                                      const uint32_t* vertex_regions, uint32_t region_bits) {
+  GtTriangleRegions out;
+  out.in_region.assign(triangles.size(), 0);
+  out.shared_mask.assign(triangles.size(), kMixedRegions);
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    const Triangle& tri = triangles[i];
+    uint32_t m[3];
+    for (int k = 0; k < 3; ++k) m[k] = vertex_regions[tri[k]] & region_bits;
+    out.in_region[i] = (m[0] | m[1] | m[2]) != 0;
+    if (m[0] == m[1] && m[0] == m[2]) out.shared_mask[i] = m[0];
   }
+  return out;
+}
 
-  std::vector<double> epe_sum(static_cast<size_t>(num_regions) * nh, 0.0);
-  std::vector<int> epe_frames(static_cast<size_t>(num_regions) * nh, 0);
-  std::vector<uint64_t> gt_pixels(num_regions, 0), both_pixels(num_regions, 0);
-
-  MeshRing gt_ring(gt, slots, "GT");
-  MeshRing pred_ring(pred, slots, "prediction");
-  const auto& gt_tris = gt.Triangles();
-  const auto& pred_tris = pred.Triangles();
-
-  RayTable gt_table, pred_table;
-  std::vector<ThreadScratch> scratches(
-      threads, ThreadScratch(PaddedWindows(nh), static_cast<size_t>(kBlockRows) * grid.cols));
-
-  const int num_blocks = (grid.rows + kBlockRows - 1) / kBlockRows;
-  std::vector<BlockPartial> partials(num_blocks);
-  for (BlockPartial& p : partials) {
-    p.sum.resize(static_cast<size_t>(num_regions) * nh);
-    p.count.resize(static_cast<size_t>(num_regions) * nh);
-    p.gt.resize(num_regions);
-    p.both.resize(num_regions);
+// Protocol 2.6-2.8 from the per-(region, h) sums of defined EPEs: SSME_h, SSME-bar, coverage, and
+// the null reason of a region that gets no SSME, in this order of precedence.
+SsmeRegionResult SummarizeRegion(const SsmeRegionInput& region, int nh, const double* epe_sum,
+                                 const int* epe_frames, uint64_t gt_pixels, uint64_t both_pixels,
+                                 double min_coverage) {
+  SsmeRegionResult out;
+  out.name = region.name;
+  out.gt_pixels = gt_pixels;
+  out.both_pixels = both_pixels;
+  out.coverage = gt_pixels > 0 ? static_cast<double>(both_pixels) / gt_pixels : 0.0;
+  out.ssme_h.assign(nh, std::nullopt);
+  out.frames_per_h.assign(epe_frames, epe_frames + nh);
+  std::vector<std::optional<double>> ssme_h(nh);
+  double total = 0;
+  int used = 0;
+  for (int h = 0; h < nh; ++h) {
+    if (epe_frames[h] > 0) {
+      ssme_h[h] = epe_sum[h] / epe_frames[h];
+      total += *ssme_h[h];
+      ++used;
+    }
   }
+  if (!region.declared_by_prediction) {
+    out.null_reason = "not modelled by the prediction";
+  } else if (gt_pixels == 0) {
+    out.null_reason = "no GT pixels in region";
+  } else if (out.coverage < min_coverage) {
+    out.null_reason =
+        fmt::format("coverage {:.4f} below min_coverage {}", out.coverage, min_coverage);
+  } else if (used == 0) {
+    out.null_reason = "no window with a defined EPE";
+  } else {
+    out.ssme_h = ssme_h;
+    out.windows_used = used;
+    out.ssme = total / used;
+  }
+  return out;
+}
 
-  // Both rings may load at once unless they read one source object (its LoadFrame would then run
-  // twice concurrently for the same frame).
-  const bool concurrent_halves = threads > 1 && input.gt != input.pred;
-  auto clock = std::chrono::steady_clock::now();
-  for (size_t f = 0; f < std::min<size_t>(num_frames, nh + 1); ++f) {
-    BothHalves(
-        concurrent_halves, [&] { gt_ring.Load(f); }, [&] { pred_ring.Load(f); });
-  }
-  result.timing.load += Seconds(clock);
-  if (num_frames > 0 && input.gt_vertex_regions.size() != gt_ring.num_vertices()) {
-    throw InputError(fmt::format("the GT topology labels {} vertices, the GT meshes have {}",
-                                 input.gt_vertex_regions.size(), gt_ring.num_vertices()));
-  }
-  const uint32_t* vertex_regions = input.gt_vertex_regions.data();
-  // Per GT triangle: whether a vertex is in some region, and the region mask its three vertices
-  // share, or kMixedRegions.
-  //  - A GT pixel on a triangle with no vertex in a region belongs to no region (SPEC 2.4 labels it
-  //    by one of its triangle's vertices), so unless its frame has an error map it needs no
-  //    predicted ray: the cast skips it (CastGtAndPrediction).
-  //  - With a shared mask a pixel gets its regions with one load instead of finding the vertex of
-  //    largest weight, with the same masks (carry+compare ~3% faster on bench_ssme).
-  std::vector<uint8_t> gt_tri_in_region(gt_tris.size(), 0);
-  std::vector<uint64_t> gt_tri_regions(gt_tris.size(), kMixedRegions);
-  if (num_frames > 0) {
-    for (size_t i = 0; i < gt_tris.size(); ++i) {
-      const Triangle& tri = gt_tris[i];
-      uint32_t m[3];
-      for (int k = 0; k < 3; ++k) m[k] = vertex_regions[tri[k]] & region_bits;
-      gt_tri_in_region[i] = (m[0] | m[1] | m[2]) != 0;
-      if (m[0] == m[1] && m[0] == m[2]) gt_tri_regions[i] = m[0];
+// One ComputeSsme call: the sliding window of N_H + 1 frames of both meshes (MeshRing), their
+// Embree scenes (TrackedScene), the per-block partial sums and the running sums over frames of
+// the defined EPE_{t:t+h,r} (protocol 2.5-2.6). Run() evaluates frame after frame; every sum is
+// reduced in a fixed order, so the result does not depend on the thread count.
+class SsmeEvaluation {
+ public:
+  SsmeEvaluation(const SsmeInput& input, const SsmeOptions& options)
+      : input_(input),
+        options_(options),
+        gt_(*input.gt),
+        pred_(*input.pred),
+        num_frames_(gt_.NumFrames()),
+        num_regions_(static_cast<int>(input.regions.size())),
+        region_bits_(num_regions_ == 32 ? 0xFFFFFFFFu : ((uint32_t{1} << num_regions_) - 1)),
+        nh_(options.num_windows),
+        // N_H + 1 live frames; at least kFixedSlots slots (see kFixedStride).
+        slots_(std::max(nh_ + 1, kFixedSlots)),
+        threads_(options.num_threads > 0 ? options.num_threads : omp_get_max_threads()),
+        grid_(input.width, input.height, options.stride),
+        gt_ring_(gt_, slots_, "GT"),
+        pred_ring_(pred_, slots_, "prediction"),
+        // Both rings may load at once unless they read one source object (its LoadFrame would
+        // then run twice concurrently for the same frame).
+        concurrent_halves_(threads_ > 1 && input.gt != input.pred),
+        epe_sum_(static_cast<size_t>(num_regions_) * nh_, 0.0),
+        epe_frames_(static_cast<size_t>(num_regions_) * nh_, 0),
+        gt_pixels_(num_regions_, 0),
+        both_pixels_(num_regions_, 0),
+        scratches_(threads_,
+                   ThreadScratch(PaddedWindows(nh_), static_cast<size_t>(kBlockRows) * grid_.cols)),
+        partials_((grid_.rows + kBlockRows - 1) / kBlockRows) {
+    for (BlockPartial& p : partials_) {
+      p.sum.resize(static_cast<size_t>(num_regions_) * nh_);
+      p.count.resize(static_cast<size_t>(num_regions_) * nh_);
+      p.gt.resize(num_regions_);
+      p.both.resize(num_regions_);
     }
   }
 
-  // The Embree scene of each mesh follows it through the sequence, refitted from frame to frame.
-  TrackedScene gt_tracked(gt_tris), pred_tracked(pred_tris);
-  for (size_t t = 0; t < num_frames; ++t) {
-    if (t > 0 && t + nh < num_frames) {
+  SsmeSequenceResult Run() {
+    for (size_t t = 0; t < num_frames_; ++t) {
+      if (!pred_.HasFrame(t)) result_.missing_frames.push_back(t);
+    }
+    LoadFrames(0, std::min<size_t>(num_frames_, nh_ + 1));
+    if (num_frames_ > 0 && input_.gt_vertex_regions.size() != gt_ring_.num_vertices()) {
+      throw InputError(fmt::format("the GT topology labels {} vertices, the GT meshes have {}",
+                                   input_.gt_vertex_regions.size(), gt_ring_.num_vertices()));
+    }
+    if (num_frames_ > 0) {
+      gt_triangles_ =
+          ClassifyGtTriangles(gt_.Triangles(), input_.gt_vertex_regions.data(), region_bits_);
+    }
+    // The Embree scene of each mesh follows it through the sequence, refitted frame to frame.
+    TrackedScene gt_tracked(gt_.Triangles()), pred_tracked(pred_.Triangles());
+    for (size_t t = 0; t < num_frames_; ++t) {
       // Slot of frame t - 1, no longer needed, takes frame t + N_H.
-      clock = std::chrono::steady_clock::now();
-      BothHalves(
-          concurrent_halves, [&] { gt_ring.Load(t + nh); }, [&] { pred_ring.Load(t + nh); });
-      result.timing.load += Seconds(clock);
+      if (t > 0 && t + nh_ < num_frames_) LoadFrames(t + nh_, t + nh_ + 1);
+      EvaluateFrame(t, &gt_tracked, &pred_tracked);
     }
-    const int hmax = static_cast<int>(std::min<size_t>(nh, num_frames - 1 - t));
-    const int base = static_cast<int>(t % slots);
+    for (int r = 0; r < num_regions_; ++r) {
+      const size_t first = static_cast<size_t>(r) * nh_;
+      result_.regions.push_back(SummarizeRegion(input_.regions[r], nh_, &epe_sum_[first],
+                                                &epe_frames_[first], gt_pixels_[r], both_pixels_[r],
+                                                options_.min_coverage));
+    }
+    return std::move(result_);
+  }
 
-    SampleRect gt_rect, pred_rect;
-    const bool pred_present = pred_ring.Present(t);
+ private:
+  void LoadFrames(size_t begin, size_t end) {
+    const auto clock = std::chrono::steady_clock::now();
+    for (size_t f = begin; f < end; ++f) {
+      BothHalves(
+          concurrent_halves_, [&] { gt_ring_.Load(f); }, [&] { pred_ring_.Load(f); });
+    }
+    result_.timing.load += Seconds(clock);
+  }
+
+  // The error map of frame t if one is requested (protocol 2.11), else nullptr.
+  ErrorMap* StartErrorMap(size_t t) {
+    for (int frame : options_.error_map_frames) {
+      if (frame < 0 || static_cast<size_t>(frame) != t) continue;
+      ErrorMap& m = result_.error_maps.emplace_back();
+      m.frame = frame;
+      m.width = grid_.cols;
+      m.height = grid_.rows;
+      m.mean_epe.assign(grid_.Size(), std::numeric_limits<float>::quiet_NaN());
+      m.windows.assign(grid_.Size(), 0);
+      if (options_.flow_h >= 1 && options_.flow_h <= nh_) {
+        m.flow_h = options_.flow_h;
+        m.gt_flow.assign(2 * grid_.Size(), std::numeric_limits<float>::quiet_NaN());
+        m.pred_flow.assign(2 * grid_.Size(), std::numeric_limits<float>::quiet_NaN());
+      }
+      return &m;
+    }
+    return nullptr;
+  }
+
+  // Frame t: cast both meshes, carry the hits over the windows h = 1..min(N_H, F-1-t), compare
+  // (ProcessBlock), then add the frame's EPEs to the sums.
+  void EvaluateFrame(size_t t, TrackedScene* gt_tracked, TrackedScene* pred_tracked) {
+    const int hmax = static_cast<int>(std::min<size_t>(nh_, num_frames_ - 1 - t));
+    const int base = static_cast<int>(t % slots_);
+    const bool pred_present = pred_ring_.Present(t);
     const ViewScene* gt_scene = nullptr;
     const ViewScene* pred_scene = nullptr;
-    clock = std::chrono::steady_clock::now();
+    auto clock = std::chrono::steady_clock::now();
     BothHalves(
-        threads > 1, [&] { gt_scene = &gt_tracked.Update(gt_ring.view_float(t)); },
+        threads_ > 1, [&] { gt_scene = &gt_tracked->Update(gt_ring_.view_float(t)); },
         [&] {
-          if (pred_present) pred_scene = &pred_tracked.Update(pred_ring.view_float(t));
+          if (pred_present) pred_scene = &pred_tracked->Update(pred_ring_.view_float(t));
         });
-    result.timing.build += Seconds(clock);
-    // Error map of this frame, if requested (before the cast: a frame with a map casts every
-    // predicted ray).
-    ErrorMap* map = nullptr;
-    for (int frame : options.error_map_frames) {
-      if (frame >= 0 && static_cast<size_t>(frame) == t) {
-        ErrorMap& m = result.error_maps.emplace_back();
-        m.frame = frame;
-        m.width = grid.cols;
-        m.height = grid.rows;
-        m.mean_epe.assign(grid.Size(), std::numeric_limits<float>::quiet_NaN());
-        m.windows.assign(grid.Size(), 0);
-        if (options.flow_h >= 1 && options.flow_h <= nh) {
-          m.flow_h = options.flow_h;
-          m.gt_flow.assign(2 * grid.Size(), std::numeric_limits<float>::quiet_NaN());
-          m.pred_flow.assign(2 * grid.Size(), std::numeric_limits<float>::quiet_NaN());
-        }
-        map = &m;
-        break;
-      }
-    }
+    result_.timing.build += Seconds(clock);
+    // Before the cast: a frame with a map casts every predicted ray.
+    ErrorMap* map = StartErrorMap(t);
     clock = std::chrono::steady_clock::now();
-    const Camera& gt_camera = gt_ring.camera(t);
-    const Camera& pred_camera = pred_ring.camera(t);
-    const PairCast cast(CastTarget{gt_scene, &gt_camera, &gt_table, nullptr},
-                        CastTarget{pred_scene, &pred_camera, &pred_table, nullptr}, grid, threads,
-                        map != nullptr ? nullptr : gt_tri_in_region.data());
-    gt_rect = cast.gt_rect();
-    pred_rect = cast.pred_rect();
-
-    const ProjKind gt_kind = gt_ring.WindowKind(base, hmax);
-    const ProjKind pred_kind = pred_ring.WindowKind(base, hmax);
-
-    const int flow_h = map != nullptr && map->flow_h <= hmax ? map->flow_h : 0;
-
-    const int block_first = gt_rect.Empty() ? 0 : gt_rect.b0 / kBlockRows;
-    const int block_last = gt_rect.Empty() ? 0 : (gt_rect.b1 + kBlockRows - 1) / kBlockRows;
-
+    const PairCast cast(CastTarget{gt_scene, &gt_ring_.camera(t), &gt_table_, nullptr},
+                        CastTarget{pred_scene, &pred_ring_.camera(t), &pred_table_, nullptr}, grid_,
+                        threads_, map != nullptr ? nullptr : gt_triangles_.in_region.data());
+    const SampleRect gt_rect = cast.gt_rect();
     const int npad = PaddedWindows(hmax);
     std::vector<double> present_h(npad, 0.0);
-    for (int h = 1; h <= hmax; ++h) present_h[h] = pred_ring.Present(t + h) ? 1.0 : 0.0;
-    const FrameWork work{&grid,
-                         gt_rect,
-                         pred_rect,
-                         pred_present,
-                         gt_tris.data(),
-                         pred_tris.data(),
-                         &gt_ring,
-                         &pred_ring,
-                         gt_kind,
-                         pred_kind,
-                         gt_ring.InFront(base, npad) && pred_ring.InFront(base, npad),
-                         base,
-                         hmax,
-                         nh,
-                         npad,
-                         PaddedWindows(nh),
-                         region_bits,
-                         vertex_regions,
-                         gt_tri_regions.data(),
-                         present_h.data(),
-                         map,
-                         flow_h};
-    // A thread casts a block's rows into its own buffers and evaluates the block at once, while
-    // the hits are in cache: frame-sized hit arrays cost the 2-thread cast ~10% in memory traffic
-    // (bench_ssme). Each stage's time is summed over the threads, and the loop's wall time is
-    // split between the stages in that ratio.
+    for (int h = 1; h <= hmax; ++h) present_h[h] = pred_ring_.Present(t + h) ? 1.0 : 0.0;
+    const FrameWork work{
+        .grid = &grid_,
+        .gt_rect = gt_rect,
+        .pred_rect = cast.pred_rect(),
+        .pred_present = pred_present,
+        .gt_tris = gt_.Triangles().data(),
+        .pred_tris = pred_.Triangles().data(),
+        .gt_ring = &gt_ring_,
+        .pred_ring = &pred_ring_,
+        .gt_kind = gt_ring_.WindowKind(base, hmax),
+        .pred_kind = pred_ring_.WindowKind(base, hmax),
+        .in_front = gt_ring_.InFront(base, npad) && pred_ring_.InFront(base, npad),
+        .base = base,
+        .hmax = hmax,
+        .nh = nh_,
+        .npad = npad,
+        .nh_pad = PaddedWindows(nh_),
+        .region_bits = region_bits_,
+        .vertex_regions = input_.gt_vertex_regions.data(),
+        .tri_regions = gt_triangles_.shared_mask.data(),
+        .pred_present_h = present_h.data(),
+        .map = map,
+        .flow_h = map != nullptr && map->flow_h <= hmax ? map->flow_h : 0,
+    };
+    const int block_first = gt_rect.Empty() ? 0 : gt_rect.b0 / kBlockRows;
+    const int block_last = gt_rect.Empty() ? 0 : (gt_rect.b1 + kBlockRows - 1) / kBlockRows;
+    double cast_seconds = 0, evaluate_seconds = 0;
+    CastAndCompareBlocks(cast, work, block_first, block_last, &cast_seconds, &evaluate_seconds);
+    AddFrameEpe(block_first, block_last);
+    const double loop = Seconds(clock);
+    const double busy = cast_seconds + evaluate_seconds;
+    const double cast_share = busy > 0 ? cast_seconds / busy : 0.5;
+    result_.timing.cast += loop * cast_share;
+    result_.timing.evaluate += loop * (1 - cast_share);
+  }
+
+  // A thread casts a block's rows into its own buffers and evaluates the block at once, while the
+  // hits are in cache: frame-sized hit arrays cost the 2-thread cast ~10% in memory traffic
+  // (bench_ssme). Each stage's time is summed over the threads; the caller splits the loop's wall
+  // time between the stages in that ratio.
+  void CastAndCompareBlocks(const PairCast& cast, const FrameWork& work, int block_first,
+                            int block_last, double* cast_seconds_out,
+                            double* evaluate_seconds_out) {
     uint64_t rays[2] = {0, 0};
     double cast_seconds = 0, evaluate_seconds = 0;
-#pragma omp parallel num_threads(threads) reduction(+ : rays[:2], cast_seconds, evaluate_seconds)
+#pragma omp parallel num_threads(threads_) reduction(+ : rays[:2], cast_seconds, evaluate_seconds)
     {
-      ThreadScratch& scratch = scratches[omp_get_thread_num()];
+      ThreadScratch& scratch = scratches_[omp_get_thread_num()];
       const PairCast::StreamsPtr streams = cast.NewStreams();
 #pragma omp for schedule(dynamic, 1)
       for (int block = block_first; block < block_last; ++block) {
@@ -971,77 +1052,70 @@ SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& option
                       scratch.gt_rows.data(), scratch.pred_rows.data(), rays);
         const auto cast_end = std::chrono::steady_clock::now();
         ProcessBlock(work, block, scratch.gt_rows.data(), scratch.pred_rows.data(),
-                     &partials[block], &scratch);
+                     &partials_[block], &scratch);
         cast_seconds += std::chrono::duration<double>(cast_end - start).count();
         evaluate_seconds += Seconds(cast_end);
       }
     }
-    result.rays_cast += rays[0] + rays[1];
+    result_.rays_cast += rays[0] + rays[1];
+    *cast_seconds_out = cast_seconds;
+    *evaluate_seconds_out = evaluate_seconds;
+  }
 
-    // Fixed-order reduction over blocks, then EPE_{t:t+h,r} into the SSME_h means.
-    std::vector<double> sum(static_cast<size_t>(num_regions) * nh, 0.0);
-    std::vector<uint64_t> count(static_cast<size_t>(num_regions) * nh, 0);
+  // Fixed-order reduction over the frame's blocks, then each defined EPE_{t:t+h,r} (a mean over
+  // the frame's pixels, protocol 2.5) into the sums of the SSME_h means (protocol 2.6).
+  void AddFrameEpe(int block_first, int block_last) {
+    std::vector<double> sum(static_cast<size_t>(num_regions_) * nh_, 0.0);
+    std::vector<uint64_t> count(static_cast<size_t>(num_regions_) * nh_, 0);
     for (int block = block_first; block < block_last; ++block) {
-      const BlockPartial& part = partials[block];
+      const BlockPartial& part = partials_[block];
       for (size_t i = 0; i < sum.size(); ++i) {
         sum[i] += part.sum[i];
         count[i] += part.count[i];
       }
-      for (int r = 0; r < num_regions; ++r) {
-        gt_pixels[r] += part.gt[r];
-        both_pixels[r] += part.both[r];
+      for (int r = 0; r < num_regions_; ++r) {
+        gt_pixels_[r] += part.gt[r];
+        both_pixels_[r] += part.both[r];
       }
-      result.pixel_windows += part.pixel_windows;
+      result_.pixel_windows += part.pixel_windows;
     }
-    const double loop = Seconds(clock);
-    const double busy = cast_seconds + evaluate_seconds;
-    const double cast_share = busy > 0 ? cast_seconds / busy : 0.5;
-    result.timing.cast += loop * cast_share;
-    result.timing.evaluate += loop * (1 - cast_share);
     for (size_t i = 0; i < sum.size(); ++i) {
       if (count[i] > 0) {
-        epe_sum[i] += sum[i] / static_cast<double>(count[i]);
-        ++epe_frames[i];
+        epe_sum_[i] += sum[i] / static_cast<double>(count[i]);
+        ++epe_frames_[i];
       }
     }
   }
 
-  for (int r = 0; r < num_regions; ++r) {
-    SsmeRegionResult& out = result.regions.emplace_back();
-    out.name = input.regions[r].name;
-    out.gt_pixels = gt_pixels[r];
-    out.both_pixels = both_pixels[r];
-    out.coverage = gt_pixels[r] > 0 ? static_cast<double>(both_pixels[r]) / gt_pixels[r] : 0.0;
-    out.ssme_h.assign(nh, std::nullopt);
-    out.frames_per_h.assign(nh, 0);
-    std::vector<std::optional<double>> ssme_h(nh);
-    double total = 0;
-    int used = 0;
-    for (int h = 0; h < nh; ++h) {
-      const size_t i = static_cast<size_t>(r) * nh + h;
-      out.frames_per_h[h] = epe_frames[i];
-      if (epe_frames[i] > 0) {
-        ssme_h[h] = epe_sum[i] / epe_frames[i];
-        total += *ssme_h[h];
-        ++used;
-      }
-    }
-    if (!input.regions[r].declared_by_prediction) {
-      out.null_reason = "not modelled by the prediction";
-    } else if (gt_pixels[r] == 0) {
-      out.null_reason = "no GT pixels in region";
-    } else if (out.coverage < options.min_coverage) {
-      out.null_reason =
-          fmt::format("coverage {:.4f} below min_coverage {}", out.coverage, options.min_coverage);
-    } else if (used == 0) {
-      out.null_reason = "no window with a defined EPE";
-    } else {
-      out.ssme_h = ssme_h;
-      out.windows_used = used;
-      out.ssme = total / used;
-    }
-  }
-  return result;
+  const SsmeInput& input_;
+  const SsmeOptions& options_;
+  const FrameSource& gt_;
+  const FrameSource& pred_;
+  const size_t num_frames_;
+  const int num_regions_;
+  const uint32_t region_bits_;
+  const int nh_;
+  const int slots_;
+  const int threads_;
+  const SampleGrid grid_;
+  MeshRing gt_ring_, pred_ring_;
+  const bool concurrent_halves_;
+  GtTriangleRegions gt_triangles_;
+  // [region * N_H + h - 1]: the sum over frames t of the defined EPE_{t:t+h,r}, and their count.
+  std::vector<double> epe_sum_;
+  std::vector<int> epe_frames_;
+  std::vector<uint64_t> gt_pixels_, both_pixels_;  // coverage counts per region (protocol 2.8)
+  RayTable gt_table_, pred_table_;
+  std::vector<ThreadScratch> scratches_;
+  std::vector<BlockPartial> partials_;
+  SsmeSequenceResult result_;
+};
+
+}  // namespace
+
+SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& options) {
+  CheckSsmeInput(input, options);
+  return SsmeEvaluation(input, options).Run();
 }
 
 }  // namespace ssme

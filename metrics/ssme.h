@@ -1,6 +1,6 @@
 #pragma once
 
-// Screen space motion error (FlowFace, Sec. 3.3, eqs. 15-17), exactly as SPEC 2 defines it.
+// Screen space motion error (FlowFace, Sec. 3.3, eqs. 15-17), exactly as protocol 2 defines it.
 //
 // For a sample pixel p and frame t, let (tau'(p), b'(p)) be the nearest hit of p's camera ray on
 // the GT mesh G_t, and (tau(p), b(p)) that on the prediction P_t under its frame-t camera.
@@ -19,16 +19,17 @@
 #include <string>
 #include <vector>
 
+#include "core/error_map.h"
 #include "core/sequence.h"
 
 namespace ssme {
 
 struct SsmeOptions {
   int num_windows = 30;       // N_H
-  int stride = 1;             // pixel stride s: samples at u = s*a + (s-1)/2 (SPEC 1)
-  double min_coverage = 0.5;  // regions below it get SSME null (SPEC 2.8)
+  int stride = 1;             // pixel stride s: samples at u = s*a + (s-1)/2 (protocol 1)
+  double min_coverage = 0.5;  // regions below it get SSME null (protocol 2.8)
   int num_threads = 0;        // 0: OpenMP default
-  // Frames t for which per-pixel error maps are produced (mean over h of |f - f'|, issue 3.5).
+  // Frames t for which per-pixel error maps are produced (mean over h of |f - f'|).
   std::vector<int> error_map_frames;
   // If in 1..N_H: the error maps also carry the GT and predicted flows f'_{t:t+h}, f_{t:t+h} of
   // this window (for Middlebury .flo output).
@@ -50,19 +51,6 @@ struct SsmeRegionResult {
   uint64_t gt_pixels = 0;                     // #(p, t) in the region hit by G
   uint64_t both_pixels = 0;                   // #(p, t) in the region hit by both
   std::string null_reason;                    // why ssme is null; empty if it is not
-};
-
-struct ErrorMap {
-  int frame = 0;              // t
-  int width = 0, height = 0;  // sample grid size
-  // Row-major, NaN where the pixel is not in Omega_t or has no window; pixels (a, b) of the sample
-  // grid (SPEC 1 stride).
-  std::vector<float> mean_epe;
-  std::vector<int> windows;  // number of windows averaged per pixel
-  // Only with SsmeOptions::flow_h: row-major interleaved (du, dv) per sample, NaN where the pixel
-  // drops out of window (t, t + flow_h). Flows are in full-resolution pixels.
-  int flow_h = 0;
-  std::vector<float> gt_flow, pred_flow;
 };
 
 struct SsmeSequenceResult {
@@ -93,7 +81,7 @@ struct SsmeInput {
 // non-finite vertices or cameras, naming the frame); never returns numbers computed from invalid
 // data. A GT frame whose mesh covers no sample pixel is not an error; a region with no GT pixel at
 // all gets SSME null with the reason "no GT pixels in region" (coverage 0). Memory: N_H + 1 frames
-// of vertices per mesh plus, per thread, the hits of one block of 8 sample rows (issue 3.3).
+// of vertices per mesh plus, per thread, the hits of one block of 8 sample rows.
 SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& options);
 
 }  // namespace ssme

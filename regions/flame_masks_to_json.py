@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""FLAME_masks.pkl -> topology descriptor regions (SPEC 5).
+"""FLAME_masks.pkl -> topology descriptor regions (protocol 5).
 
     python3 flame_masks_to_json.py FLAME_masks.pkl -o flame.json [--num-vertices 5023]
         [--name flame] [--keep-all] [--into existing.json]

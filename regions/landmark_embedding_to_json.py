@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""DECA's landmark_embedding.npy -> keypoints7 of a FLAME topology descriptor (SPEC 3.1, 5).
+"""FLAME landmark embeddings -> keypoints7 of a FLAME topology descriptor (protocol 3.1, 5).
 
-    python3 landmark_embedding_to_json.py landmark_embedding.npy --faces head_template.obj
-        -o flame.json [--into flame.json] [--num-vertices 5023] [--name flame]
+    python3 landmark_embedding_to_json.py landmark_embedding.npy | flame_static_embedding.pkl
+        --faces head_template.obj -o flame.json [--into flame.json] [--num-vertices 5023]
+        [--name flame] [--landmarks auto|full|static]
 
 landmark_embedding.npy (DECA's data/) is a pickled dict saved with numpy; numpy is required to read
 it (the script stops with a clear message without it). DECA's copy also holds torch tensors
@@ -14,7 +15,16 @@ FLAME's triangle list and "full_lmk_bary_coords" (1 x 68 x 3) gives the barycent
 data/head_template.obj; FLAME's generic_model.pkl needs chumpy, so it is not read here) or from the
 "triangles" key of a descriptor (--faces x.json).
 
-NoW's seven keypoints in SPEC 3.1 order are the 0-based iBUG indices
+The 51-point static embeddings are accepted as well: DECA's "static_lmk_faces_idx" (51) and
+"static_lmk_bary_coords" (51 x 3) in the same file, and FLAME's own flame_static_embedding.pkl
+(a pickled dict, Python 2 style: read with encoding="latin1"; "lmk_face_idx" (51) and
+"lmk_b_coords" (51 x 3)). They leave out the 17 jaw-contour landmarks, which FLAME computes
+dynamically from the head pose (DECA's FLAME.py puts the 17 dynamic ones first:
+torch.cat([dyn_lmk_faces_idx, lmk_faces_idx], 1)), so their landmark i is iBUG 17 + i: iBUG k is
+entry k - 17. `--landmarks auto` (the default) takes the full 68-point embedding when the file has
+one, else a static one; `full` or `static` insist on one.
+
+NoW's seven keypoints in protocol 3.1 order are the 0-based iBUG indices
     36 right-eye outer corner (the subject's right eye, on the image left for a frontal view),
     39 right-eye inner, 42 left-eye inner, 45 left-eye outer, 33 subnasale (nose bottom),
     48 right mouth corner, 54 left mouth corner.
@@ -25,6 +35,13 @@ import pickle
 import sys
 
 NOW_IBUG = [36, 39, 42, 45, 33, 48, 54]
+# (faces key, barycentric key, landmark count, iBUG index of the first entry), in the order
+# `--landmarks auto` tries them.
+EMBEDDINGS = {
+    "full": [("full_lmk_faces_idx", "full_lmk_bary_coords", 68, 0)],
+    "static": [("static_lmk_faces_idx", "static_lmk_bary_coords", 51, 17),  # DECA
+               ("lmk_face_idx", "lmk_b_coords", 51, 17)],  # FLAME's flame_static_embedding.pkl
+}
 
 
 class _Placeholder:
@@ -51,7 +68,11 @@ class _TorchTolerantUnpickler(pickle.Unpickler):
 
 
 def load_embedding(numpy, path):
-    """The dict of landmark_embedding.npy, with torch tensors as placeholders if torch is absent."""
+    """The dict of landmark_embedding.npy, with torch tensors as placeholders if torch is absent,
+    or of a pickled dict (flame_static_embedding.pkl)."""
+    if path.lower().endswith(".pkl"):
+        with open(path, "rb") as f:
+            return pickle.load(f, encoding="latin1")
     try:
         return numpy.load(path, allow_pickle=True, encoding="latin1")[()]
     except ModuleNotFoundError as e:
@@ -97,6 +118,8 @@ def main():
     parser.add_argument("--into", help="existing descriptor to add keypoints7 to")
     parser.add_argument("--num-vertices", type=int, default=5023)
     parser.add_argument("--name", default="flame")
+    parser.add_argument("--landmarks", choices=["auto", "full", "static"], default="auto",
+                        help="which embedding of the file to use (default: full if present)")
     args = parser.parse_args()
     try:
         import numpy
@@ -109,24 +132,32 @@ def main():
         sys.exit(f"error: {args.embedding}: cannot read: {e}")
     if not isinstance(embedding, dict):
         sys.exit(f"error: {args.embedding}: expected a pickled dict, found {type(embedding).__name__}")
-    for key in ("full_lmk_faces_idx", "full_lmk_bary_coords"):
-        if key not in embedding:
-            sys.exit(f"error: {args.embedding}: missing {key!r} (keys: {sorted(embedding)})")
-    faces_idx = numpy.asarray(embedding["full_lmk_faces_idx"]).reshape(-1).astype(int)
-    bary = numpy.asarray(embedding["full_lmk_bary_coords"], dtype=float).reshape(-1, 3)
-    if faces_idx.size != 68 or bary.shape[0] != 68:
-        sys.exit(f"error: {args.embedding}: expected 68 landmarks, found {faces_idx.size}")
+    kinds = ["full", "static"] if args.landmarks == "auto" else [args.landmarks]
+    candidates = [c for kind in kinds for c in EMBEDDINGS[kind]]
+    present = [c for c in candidates if c[0] in embedding and c[1] in embedding]
+    if not present:
+        wanted = " or ".join(f"{a!r} + {b!r}" for a, b, _, _ in candidates)
+        sys.exit(f"error: {args.embedding}: no {wanted} (keys: {sorted(embedding)})")
+    faces_key, bary_key, count, first_ibug = present[0]
+    faces_idx = numpy.asarray(embedding[faces_key]).reshape(-1).astype(int)
+    bary = numpy.asarray(embedding[bary_key], dtype=float)
+    if faces_idx.size != count or bary.size != 3 * count or bary.shape[-1] != 3:
+        sys.exit(f"error: {args.embedding}: {faces_key!r} has {faces_idx.size} landmarks and "
+                 f"{bary_key!r} the shape {bary.shape}: {count} and ({count}, 3) expected")
+    bary = bary.reshape(-1, 3)
+    print(f"{args.embedding}: {count}-point embedding {faces_key!r} (entry i = iBUG "
+          f"{first_ibug} + i)")
     faces = read_faces(args.faces)
     keypoints = []
     for k, ibug in enumerate(NOW_IBUG):
-        face = int(faces_idx[ibug])
+        face = int(faces_idx[ibug - first_ibug])
         if face < 0 or face >= len(faces):
             sys.exit(f"error: landmark {ibug}: triangle {face} outside the {len(faces)} faces of "
                      f"{args.faces}")
         triangle = [int(v) for v in faces[face]]
         if max(triangle) >= args.num_vertices:
             sys.exit(f"error: {args.faces}: vertex {max(triangle)} >= {args.num_vertices}")
-        w = [float(x) for x in bary[ibug]]
+        w = [float(x) for x in bary[ibug - first_ibug]]
         # DECA's float32 weights sum to 1 only up to rounding: renormalise them in double
         # precision (so the descriptor's weights sum to 1), reject anything further off.
         if not abs(sum(w) - 1) <= 1e-3 or min(w) < -1e-6:

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 
 #include "core/error.h"
@@ -12,8 +14,29 @@ namespace ssme {
 namespace fs = std::filesystem;
 
 std::string ShippedRegionsDir() {
-  if (const char* dir = std::getenv("SSME_REGIONS_DIR")) return dir;
-  return SSME_REGIONS_DIR;
+  if (const char* dir = std::getenv("SSME_REGIONS_DIR"); dir != nullptr && *dir != '\0') {
+    return dir;
+  }
+  // Build and install trees share one layout, <prefix>/bin/<program> beside
+  // <prefix>/share/ssme/regions (the build copies the descriptors there), so neither bakes in a
+  // source path and an installed tree can be moved as a whole.
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "share/ssme/regions";
+  return (exe.parent_path().parent_path() / "share" / "ssme" / "regions").string();
+}
+
+std::vector<std::string> ShippedTopologyNames() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& item : fs::directory_iterator(ShippedRegionsDir(), ec)) {
+    std::error_code item_ec;
+    if (item.path().extension() == ".json" && item.is_regular_file(item_ec)) {
+      names.push_back(item.path().stem().string());
+    }
+  }
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 std::string ResolveTopologyPath(const std::string& reference, const std::string& base_dir,

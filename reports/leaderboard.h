@@ -1,7 +1,7 @@
 #pragma once
 
-// The leaderboard (SPEC 5, "ssme-leaderboard/1") and the ranking every report shares: entries are
-// grouped by category ("single-image" first, then "sequence", then any other in name order) and
+// The leaderboard (protocol 5, "ssme-leaderboard/1") and the ranking every report shares: entries
+// are grouped by category ("single-image" first, then "sequence", then any other in name order) and
 // ranked within their category by the summary SSME-bar of the rank region ("face"; the first
 // region if the topology has none), ascending; entries whose value is null come last with rank
 // null. Ties (and nulls) are ordered by method name, then entry id, so the order is total and
@@ -13,14 +13,18 @@
 //                 "ssme_h": {<region>: [N_H values|null]}, "sequences" (count),
 //                 "ssme_sequences", "cd_sequences": {<region>: sequences the value averages},
 //                 "missing_frames": total,
-//                 "results": "results/<id>.json"}]}
+//                 "results": "results/<id>.json", then the statistics of protocol 8:
+//                 "ssme_spread", "cd_spread": {<region>: spread|null}, "ssme_ci", "cd_ci":
+//                 {<region>: [lo, hi]|null}, "ssme_ci_reason", "cd_ci_reason" (nulls only),
+//                 "vs_next": paired|null}], "statistics": {the fixed choices of protocol 8}}
 
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "benchmark/result_json.h"
+#include "benchmark/result_codec.h"
 #include "benchmark/results.h"
+#include "benchmark/statistics.h"
 
 namespace ssme {
 
@@ -29,6 +33,12 @@ inline constexpr const char* kLeaderboardSchema = "ssme-leaderboard/1";
 struct LeaderboardRow {
   const EntryResult* entry = nullptr;
   std::optional<int> rank;  // within the category; null when the rank value is null
+  // Spread, intervals and breakdowns of the entry (protocol 8).
+  EntryStatistics statistics;
+  // The paired comparison of the rank region's per-sequence SSME-bar with the next ranked entry of
+  // the category, this entry minus that one (protocol 8.3); null for the last ranked entry.
+  std::optional<PairedComparison> vs_next;
+  const EntryResult* next = nullptr;
 };
 
 struct Leaderboard {
@@ -48,6 +58,26 @@ const RegionResult* FindRegion(const EntryResult& entry, const std::string& regi
 Leaderboard BuildLeaderboard(const std::vector<EntryResult>& results);
 
 ordered_json LeaderboardJson(const Leaderboard& leaderboard);
+
+// A field on which two results differ, with both values as text.
+struct ConfigDifference {
+  std::string field, a, b;
+};
+
+// The benchmark, the regions and the options that change numbers (windows, stride, min_coverage,
+// cd_alignment, cd_every, sequence_filter) where `a` and `b` differ, in that order; with `all`
+// also strict, heatmap_frames, heatmap_max and tool_version.
+std::vector<ConfigDifference> ConfigDifferences(const EntryResult& a, const EntryResult& b,
+                                                bool all);
+
+// InputError unless `a` and `b` can be ranked or compared together: the same benchmark, regions
+// and options windows, stride, min_coverage, cd_alignment, cd_every and sequence_filter (protocol
+// 5.16). The message names every difference with both values and both results files
+// (EntryResult::source, else the entry id).
+void CheckComparable(const EntryResult& a, const EntryResult& b);
+
+// The row of `entry`, or nullptr.
+const LeaderboardRow* FindRow(const Leaderboard& leaderboard, const EntryResult* entry);
 
 // Category display order: single-image, sequence, then the rest by name.
 int CategoryOrder(const std::string& category);

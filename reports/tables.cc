@@ -7,6 +7,7 @@
 #include <map>
 
 #include "core/error.h"
+#include "reports/statistics_json.h"
 
 namespace ssme {
 
@@ -38,7 +39,7 @@ TableLayout BuildTableLayout(const Leaderboard& board) {
   // Rows keyed by method name (one row per method, its single-image and sequence entries side by
   // side as in the paper's Table 2), in order of first appearance. A smoothed entry takes its
   // method's row unless that row's sequence cell holds an entry of its own (a sequence method
-  // with temporal_sigma, SPEC 5): then it gets the row "<name> (smoothed)". BuildLeaderboard
+  // with temporal_sigma, protocol 5): then it gets the row "<name> (smoothed)". BuildLeaderboard
   // keeps (name, category, smoothed) unique, so no cell is claimed twice.
   std::vector<std::string> keys;
   std::map<std::string, std::map<std::string, const EntryResult*>> cells;
@@ -67,6 +68,7 @@ TableLayout BuildTableLayout(const Leaderboard& board) {
     std::vector<std::optional<double>> row_values;
     for (const TableLayout::Column& column : layout.columns) {
       std::optional<double> value;
+      std::optional<Interval> interval;
       bool partial = false;
       auto it = cells[key].find(column.category);
       if (it != cells[key].end()) {
@@ -78,29 +80,46 @@ TableLayout BuildTableLayout(const Leaderboard& board) {
           }
           partial =
               value && SequencesAveraged(*region, column.is_cd) < it->second->sequences.size();
+          const LeaderboardRow* board_row = FindRow(board, it->second);
+          const size_t r = region - it->second->summary.data();
+          if (value && board_row && r < board_row->statistics.regions.size()) {
+            const RegionStatistics& stats = board_row->statistics.regions[r];
+            interval = column.is_cd ? stats.cd_ci : stats.ssme_ci;
+          }
         }
       }
-      row.cells.push_back(value ? fmt::format("{:.2f}", *value) : "-");
+      row.cells.push_back(value ? TableValue(*value) : "-");
       row.partial.push_back(partial);
+      row.intervals.push_back(interval ? IntervalText(*interval) : "");
       row_values.push_back(value);
     }
     layout.rows.push_back(std::move(row));
     values.push_back(std::move(row_values));
   }
   for (size_t c = 0; c < layout.columns.size(); ++c) {
-    std::optional<double> best;
-    for (const TableLayout::Row& row : layout.rows) {
-      if (row.cells[c] != "-") {
-        const double shown = std::strtod(row.cells[c].c_str(), nullptr);
-        if (!best || shown < *best) best = shown;
-      }
+    std::vector<std::optional<double>> column;
+    for (const std::vector<std::optional<double>>& row_values : values) {
+      column.push_back(row_values[c]);
     }
-    for (TableLayout::Row& row : layout.rows) {
-      row.best.push_back(best && row.cells[c] != "-" &&
-                         std::strtod(row.cells[c].c_str(), nullptr) == *best);
-    }
+    const std::vector<bool> best = BestCells(column);
+    for (size_t r = 0; r < layout.rows.size(); ++r) layout.rows[r].best.push_back(best[r]);
   }
   return layout;
+}
+
+std::string TableValue(double value) { return fmt::format("{:.2f}", value); }
+
+std::vector<bool> BestCells(const std::vector<std::optional<double>>& column) {
+  std::vector<std::optional<double>> shown;
+  std::optional<double> best;
+  for (const std::optional<double>& value : column) {
+    shown.push_back(value ? std::optional<double>(std::strtod(TableValue(*value).c_str(), nullptr))
+                          : std::nullopt);
+    if (shown.back() && (!best || *shown.back() < *best)) best = shown.back();
+  }
+  std::vector<bool> out;
+  for (const std::optional<double>& value : shown) out.push_back(value && *value == *best);
+  return out;
 }
 
 size_t SequencesAveraged(const RegionResult& region, bool cd) {
@@ -186,7 +205,26 @@ std::string LatexEscape(const std::string& text) {
   return out;
 }
 
-std::string MarkdownTable(const Leaderboard& board) {
+namespace {
+
+// " [lo, hi]" after the (bold or plain) value when asked for and present, else "".
+std::string IntervalSuffix(const TableLayout::Row& row, size_t c, const TableOptions& options) {
+  if (!options.intervals || row.intervals[c].empty()) return "";
+  return " " + row.intervals[c];
+}
+
+bool AnyInterval(const TableLayout& layout) {
+  for (const TableLayout::Row& row : layout.rows) {
+    for (const std::string& interval : row.intervals) {
+      if (!interval.empty()) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+std::string MarkdownTable(const Leaderboard& board, const TableOptions& options) {
   const TableLayout layout = BuildTableLayout(board);
   std::string out = fmt::format(
       "Benchmark: {}. CD in mm, SSME (mean over h = 1..N_H) in pixels; "
@@ -203,24 +241,29 @@ std::string MarkdownTable(const Leaderboard& board) {
     out += "| " + MarkdownEscape(row.method) + " |";
     for (size_t c = 0; c < row.cells.size(); ++c) {
       const std::string cell = row.cells[c] + (row.partial[c] ? kPartialMark : "");
-      out += row.best[c] ? fmt::format(" **{}** |", cell) : fmt::format(" {} |", cell);
+      const std::string interval = IntervalSuffix(row, c, options);
+      out += row.best[c] ? fmt::format(" **{}**{} |", cell, interval)
+                         : fmt::format(" {}{} |", cell, interval);
     }
     out += "\n";
   }
   if (AnyPartial(layout))
     out += fmt::format("\n{} {}\n", kPartialMark, MarkdownEscape(kPartialNote));
+  if (options.intervals && AnyInterval(layout)) {
+    out += fmt::format("\n{}\n", MarkdownEscape(kIntervalNote));
+  }
   return out;
 }
 
-std::string LatexTable(const Leaderboard& board) {
+std::string LatexTable(const Leaderboard& board, const TableOptions& options) {
   const TableLayout layout = BuildTableLayout(board);
   const size_t per_block = TableRegionOrder(board.regions).size();
-  std::string spec = "l";
+  std::string definition = "l";
   for (size_t b = 0; b < board.categories.size() * 2; ++b)
-    spec += "|" + std::string(per_block, 'c');
+    definition += "|" + std::string(per_block, 'c');
   std::string out;
   out += "% Generated by ssme_eval: " + LatexEscape(board.benchmark) + "\n";
-  out += "\\begin{tabular}{" + spec + "}\n\\hline\n";
+  out += "\\begin{tabular}{" + definition + "}\n\\hline\n";
   std::string blocks = " ", metrics = " ", regions = "Method";
   for (size_t b = 0; b < board.categories.size(); ++b) {
     const bool last = b + 1 == board.categories.size();
@@ -239,12 +282,18 @@ std::string LatexTable(const Leaderboard& board) {
     for (size_t c = 0; c < row.cells.size(); ++c) {
       const std::string cell = row.cells[c] + (row.partial[c] ? "$^\\dagger$" : "");
       out += row.best[c] ? " & \\textbf{" + cell + "}" : " & " + cell;
+      if (options.intervals && !row.intervals[c].empty()) {
+        out += " {\\scriptsize " + row.intervals[c] + "}";
+      }
     }
     out += " \\\\\n";
   }
   out += "\\hline\n\\end{tabular}\n";
   if (AnyPartial(layout))
     out += "\\par{\\footnotesize $^\\dagger$ " + LatexEscape(kPartialNote) + "}\n";
+  if (options.intervals && AnyInterval(layout)) {
+    out += "\\par{\\footnotesize " + LatexEscape(kIntervalNote) + "}\n";
+  }
   return out;
 }
 

@@ -1,6 +1,5 @@
-# Synthetic Multiface-style subset: face mesh, motion, rig, simulated trackers (issue 6).
-ssme_add_module(ssme_synthetic PUBLIC_DEPS ssme_io ssme_regions)
-file(GLOB synthetic_fragments CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
-foreach(fragment ${synthetic_fragments})
-  include(${fragment})
-endforeach()
+# Synthetic Multiface-style subset: face mesh, motion, rig, simulated trackers; the same subjects
+# laid out as a Multiface download (multiface_tree).
+ssme_add_library(ssme_synthetic
+  SOURCES canonical_face_data.cc face_model.cc generator.cc motion.cc multiface_tree.cc rig.cc
+  PUBLIC_DEPS ssme_io ssme_regions)

@@ -24,13 +24,13 @@ namespace ssme::synthetic {
 
 struct FaceModel {
   // name, num_vertices, regions (face, eyes, nose, mouth[, ears]), keypoints7; `triangles` set
-  // only for the GT (its frames are Multiface .bin files, which carry none; SPEC 5).
+  // only for the GT (its frames are Multiface .bin files, which carry none; protocol 5).
   Topology topology;
   std::vector<Eigen::Vector3d> rest;  // canonical frame, mm
   std::vector<Triangle> triangles;
 };
 
-// Canonical vertex ids of the NoW keypoints (SPEC 3.1 order; "right" is the subject's right, at
+// Canonical vertex ids of the NoW keypoints (protocol 3.1 order; "right" is the subject's right, at
 // negative x): right-eye outer 33, right-eye inner 133, left-eye inner 362, left-eye outer 263,
 // subnasale 2 (the sharpest bend of the midline profile between columella and philtrum; 164 lies
 // 4 mm lower on the philtrum), right mouth corner 61, left mouth corner 291.

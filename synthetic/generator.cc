@@ -185,6 +185,17 @@ void WriteTextFile(const std::string& path, const std::string& text) {
   if (!out) throw InputError(fmt::format("{}: cannot write", path));
 }
 
+// A <frame>_transform.txt (protocol 5.5): 3 rows [R|t] mapping head to world, every number in
+// shortest round-trip form so that the reader gets the same doubles.
+std::string HeadPoseText(const Rigid3d& world_from_head) {
+  std::string text;
+  for (int r = 0; r < 3; ++r) {
+    const Eigen::Matrix3d& R = world_from_head.rotation;
+    text += fmt::format("{} {} {} {}\n", R(r, 0), R(r, 1), R(r, 2), world_from_head.translation[r]);
+  }
+  return text;
+}
+
 Eigen::Matrix3d SmallRotation(const Eigen::Vector3d& degrees) {
   const double angle = degrees.norm() * kPi / 180.0;
   if (angle == 0) return Eigen::Matrix3d::Identity();
@@ -277,15 +288,7 @@ TriangleMesh ToMesh(const std::vector<Eigen::Vector3d>& v, const std::vector<Tri
   return mesh;
 }
 
-void WriteTracker(const Context& ctx, const Tracker& tracker,
-                  const std::vector<SequencePlan>& plans, const std::vector<Identity>& identities,
-                  const std::vector<SequenceScript>& scripts) {
-  const std::string dir = ctx.pred_dir + "/" + tracker.folder;
-  fs::create_directories(dir);
-  const FaceModel& model = tracker.topo == Topo::kFlame ? ctx.flame : ctx.bfm;
-  const ErrorModel& e = tracker.error;
-  const int W = ctx.rig.width, H = ctx.rig.height;
-
+void WriteMethodJson(const std::string& dir, const Tracker& tracker, const FaceModel& model) {
   Json method;
   method["name"] = tracker.name;
   static const char* kAdapters[] = {"perspective", "ortho_crop", "screen", "screen", "mpt", "hrn"};
@@ -301,6 +304,162 @@ void WriteTracker(const Context& ctx, const Tracker& tracker,
   if (tracker.temporal_sigma > 0) options["temporal_sigma"] = tracker.temporal_sigma;
   method["options"] = options;
   WriteJson(dir + "/method.json", method);
+}
+
+// A tracker's estimate of one frame in the GT camera's frame: its canonical shape, the shape in
+// camera coordinates pc = R_total canon + t_total, and pc's undistorted pinhole pixels.
+struct FrameEstimate {
+  std::vector<Eigen::Vector3d> canon, pc;
+  std::vector<Eigen::Vector2d> pix;
+  Eigen::Vector3d centre_cam;  // the head centre in camera coordinates
+  Eigen::Matrix3d R_total;
+  Eigen::Vector3d t_total;
+};
+
+// Writes frame `frame`'s mesh in the tracker's native format; returns its per-frame camera
+// entry (cams.json, tracker.json, hrn_cams.json), or null for formats without one.
+Json WriteTrackerFrame(const Context& ctx, const Tracker& tracker, const FaceModel& model,
+                       const std::vector<Triangle>& tris, const PinholeCamera& cam,
+                       const FrameEstimate& f, const std::string& mesh_base, Rng& crop_rng) {
+  const int W = ctx.rig.width, H = ctx.rig.height;
+  const std::vector<Eigen::Vector3d>& pc = f.pc;
+  const std::vector<Eigen::Vector2d>& pix = f.pix;
+  switch (tracker.format) {
+    case Format::kPerspective: {
+      std::vector<Eigen::Vector3d> world(pc.size());
+      const Rigid3d world_from_cam = cam.cam_from_world.Inverse();
+      for (size_t i = 0; i < pc.size(); ++i) world[i] = world_from_cam * pc[i];
+      WriteObj(mesh_base + ".obj", ToMesh(world, tris));
+      return nullptr;
+    }
+    case Format::kOrthoCrop: {
+      const Eigen::Matrix3d tform = CropTransform(pix, 1.15, 0, 224, crop_rng, 0.02);
+      std::vector<Eigen::Vector2d> xy(pc.size()), target(pc.size());
+      std::vector<Eigen::Vector3d> flame(pc.size());
+      for (size_t i = 0; i < pc.size(); ++i) {
+        const Eigen::Vector3d d = (pc[i] - f.centre_cam) / 1000.0;  // FLAME space, metres
+        flame[i] = {d.x(), -d.y(), -d.z()};
+        xy[i] = {flame[i].x(), flame[i].y()};
+        target[i] = (tform * Eigen::Vector3d(pix[i].x(), pix[i].y(), 1)).head<2>();
+      }
+      // crop c_x = 112 s X + 112 (s tx + 1), c_y = -112 s Y + 112 (1 - s ty).
+      const WeakFit fit = FitWeakPerspective(xy, -1, target);
+      const double sc = fit.alpha / 112.0;
+      const double tx = (fit.bx / 112.0 - 1) / sc, ty = (1 - fit.by / 112.0) / sc;
+      WriteObj(mesh_base + ".obj", ToMesh(flame, tris));
+      return {{"cam", {sc, tx, ty}}, {"tform", Matrix(tform)}, {"crop_size", 224}};
+    }
+    case Format::kScreenH:
+    case Format::kScreenH1: {
+      std::vector<Eigen::Vector2d> xy(pc.size());
+      for (size_t i = 0; i < pc.size(); ++i) xy[i] = (pc[i] - f.centre_cam).head<2>();
+      const WeakFit fit = FitWeakPerspective(xy, 1, pix);
+      const double flip = tracker.format == Format::kScreenH ? H : H - 1;
+      std::vector<Eigen::Vector3d> screen(pc.size());
+      for (size_t i = 0; i < pc.size(); ++i) {
+        const double y_img = fit.alpha * xy[i].y() + fit.by;
+        const double depth = fit.alpha * (pc[i].z() - f.centre_cam.z());  // away from camera
+        screen[i] = {fit.alpha * xy[i].x() + fit.bx, flip - y_img, -depth};
+      }
+      TriangleMesh mesh = ToMesh(screen, tris);
+      if (tracker.format == Format::kScreenH) {
+        // Vertex colours, as 3DDFA-V2's dumps carry: a skin tone shaded by height.
+        for (const auto& p : model.rest) {
+          const float shade = static_cast<float>(0.9 + 0.1 * std::tanh(p.y() / 80.0));
+          mesh.colors.emplace_back(0.86f * shade, 0.66f * shade, 0.56f * shade);
+        }
+      }
+      WriteObj(mesh_base + ".obj", mesh);
+      return nullptr;
+    }
+    case Format::kMpt: {
+      std::vector<Eigen::Vector3d> metres(f.canon.size());
+      for (size_t i = 0; i < f.canon.size(); ++i) metres[i] = f.canon[i] / 1000.0;
+      WritePly(mesh_base + ".ply", ToMesh(metres, tris));
+      const int S = std::max(W, H), x0 = (W - S) / 2, y0 = (H - S) / 2;
+      const double r = 512.0 / S;
+      Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+      K(0, 0) = cam.fx * r;
+      K(1, 1) = cam.fy * r;
+      K(0, 2) = (cam.cx - x0 + 0.5) * r - 0.5;
+      K(1, 2) = (cam.cy - y0 + 0.5) * r - 0.5;
+      return {{"K", Matrix(K)}, {"R", Matrix(f.R_total)}, {"t", Vector(f.t_total / 1000.0)}};
+    }
+    case Format::kHrn: {
+      // Deep3DFaceRecon aligns faces to a fixed scale: the crop side makes a fx = focal, so its
+      // fixed camera reproduces the image up to the principal point, which is folded in as a
+      // shear of the shape (the depth axis keeps its length): exact projections, a slightly
+      // wrong 3D shape, as a fixed-focal method gets.
+      constexpr double kFocal = 1015, kCentre = 112, kDistance = 10, kCrop = 224;
+      const Eigen::Matrix3d tform =
+          CropTransform(pix, 0, cam.fx * kCrop / kFocal, kCrop, crop_rng, 0.01);
+      const double a = tform(0, 0), bx = tform(0, 2), by = tform(1, 2);
+      const double k = 0.01;  // mm -> BFM units (about decimetres)
+      std::vector<Eigen::Vector3d> bfm(pc.size());
+      for (size_t i = 0; i < pc.size(); ++i) {
+        const Eigen::Vector3d& P = pc[i];
+        const Eigen::Vector3d x_cv(
+            k * (a * cam.fx / kFocal * P.x() + (a * cam.cx + bx - kCentre) / kFocal * P.z()),
+            k * (a * cam.fy / kFocal * P.y() +
+                 (a * cam.cy + by - (kCrop - 1 - kCentre)) / kFocal * P.z()),
+            k * P.z());
+        bfm[i] = {x_cv.x(), -x_cv.y(), kDistance - x_cv.z()};
+      }
+      WriteObj(mesh_base + ".obj", ToMesh(bfm, tris));
+      return {{"tform", Matrix(tform)}};
+    }
+  }
+  return nullptr;
+}
+
+// The sequence's camera file of the tracker's format (none for screen-space dumps).
+void WriteTrackerCameras(const Context& ctx, const Tracker& tracker, const PinholeCamera& cam,
+                         const std::string& seq_dir, const Json& frames) {
+  const int W = ctx.rig.width, H = ctx.rig.height;
+  switch (tracker.format) {
+    case Format::kPerspective: {
+      Json camera = {{"K", Matrix(cam.K())},
+                     {"R", Matrix(cam.cam_from_world.rotation)},
+                     {"t", Vector(cam.cam_from_world.translation)},
+                     {"dist", Json::array()}};
+      for (int i = 0; i < 5; ++i) camera["dist"].push_back(cam.distortion.coeffs[i]);
+      WriteJson(seq_dir + "/cameras.json", {{"image_size", {W, H}}, {"camera", camera}});
+      break;
+    }
+    case Format::kOrthoCrop:
+      WriteJson(seq_dir + "/cams.json", {{"frames", frames}});
+      break;
+    case Format::kMpt: {
+      const int S = std::max(W, H);
+      WriteJson(seq_dir + "/tracker.json",
+                {{"image_size", {512, 512}},
+                 {"crop", {{"x0", (W - S) / 2}, {"y0", (H - S) / 2}, {"size", S}}},
+                 {"frames", frames}});
+      break;
+    }
+    case Format::kHrn:
+      WriteJson(seq_dir + "/hrn_cams.json", {{"focal", 1015},
+                                             {"center", 112},
+                                             {"camera_distance", 10},
+                                             {"crop_size", 224},
+                                             {"frames", frames}});
+      break;
+    default:
+      break;
+  }
+}
+
+// One simulated tracker's output for every sequence: its method.json, then per sequence the
+// error model's noise streams (drawn in a fixed order, so missing frames shift no stream), each
+// frame's estimate in the native format, and the camera file.
+void WriteTracker(const Context& ctx, const Tracker& tracker,
+                  const std::vector<SequencePlan>& plans, const std::vector<Identity>& identities,
+                  const std::vector<SequenceScript>& scripts) {
+  const std::string dir = ctx.pred_dir + "/" + tracker.folder;
+  fs::create_directories(dir);
+  const FaceModel& model = tracker.topo == Topo::kFlame ? ctx.flame : ctx.bfm;
+  const ErrorModel& e = tracker.error;
+  WriteMethodJson(dir, tracker, model);
 
   std::vector<Triangle> tris = model.triangles;
   if (tracker.format == Format::kScreenH) {
@@ -363,143 +522,25 @@ void WriteTracker(const Context& ctx, const Tracker& tracker,
           e.trans_drift * t * trans_drift_dir;
       dtrans.z() *= e.depth_factor;
       const Eigen::Matrix3d dR = SmallRotation(drot);
-      const Eigen::Vector3d centre_cam = Rc * (head * kHeadCentre) + tc;
+      FrameEstimate f;
+      f.centre_cam = Rc * (head * kHeadCentre) + tc;
       // cam' = dR (Rc (head c) + tc - h) + h + dT = R_total c + t_total.
-      const Eigen::Matrix3d R_total = dR * Rc * head.rotation;
-      const Eigen::Vector3d t_total =
-          dR * (Rc * head.translation + tc - centre_cam) + centre_cam + dtrans;
-
-      const std::vector<Eigen::Vector3d> canon =
-          Deform(model.rest, identity, w, e.frame_field > 0 ? &frame_field : nullptr);
-      std::vector<Eigen::Vector3d> pc(canon.size());
-      for (size_t i = 0; i < canon.size(); ++i) pc[i] = R_total * canon[i] + t_total;
-      std::vector<Eigen::Vector2d> pix(pc.size());  // undistorted pinhole projection
-      for (size_t i = 0; i < pc.size(); ++i) {
-        pix[i] = {cam.fx * pc[i].x() / pc[i].z() + cam.cx, cam.fy * pc[i].y() / pc[i].z() + cam.cy};
+      f.R_total = dR * Rc * head.rotation;
+      f.t_total = dR * (Rc * head.translation + tc - f.centre_cam) + f.centre_cam + dtrans;
+      f.canon = Deform(model.rest, identity, w, e.frame_field > 0 ? &frame_field : nullptr);
+      f.pc.resize(f.canon.size());
+      for (size_t i = 0; i < f.canon.size(); ++i) f.pc[i] = f.R_total * f.canon[i] + f.t_total;
+      f.pix.resize(f.pc.size());  // undistorted pinhole projection
+      for (size_t i = 0; i < f.pc.size(); ++i) {
+        f.pix[i] = {cam.fx * f.pc[i].x() / f.pc[i].z() + cam.cx,
+                    cam.fy * f.pc[i].y() / f.pc[i].z() + cam.cy};
       }
       const std::string& frame = plan.frames[t];
-      const std::string mesh_base = seq_dir + "/meshes/" + frame;
-
-      switch (tracker.format) {
-        case Format::kPerspective: {
-          std::vector<Eigen::Vector3d> world(pc.size());
-          const Rigid3d world_from_cam = cam.cam_from_world.Inverse();
-          for (size_t i = 0; i < pc.size(); ++i) world[i] = world_from_cam * pc[i];
-          WriteObj(mesh_base + ".obj", ToMesh(world, tris));
-          break;
-        }
-        case Format::kOrthoCrop: {
-          const Eigen::Matrix3d tform = CropTransform(pix, 1.15, 0, 224, crop_rng, 0.02);
-          std::vector<Eigen::Vector2d> xy(pc.size()), target(pc.size());
-          std::vector<Eigen::Vector3d> flame(pc.size());
-          for (size_t i = 0; i < pc.size(); ++i) {
-            const Eigen::Vector3d d = (pc[i] - centre_cam) / 1000.0;  // FLAME space, metres
-            flame[i] = {d.x(), -d.y(), -d.z()};
-            xy[i] = {flame[i].x(), flame[i].y()};
-            target[i] = (tform * Eigen::Vector3d(pix[i].x(), pix[i].y(), 1)).head<2>();
-          }
-          // crop c_x = 112 s X + 112 (s tx + 1), c_y = -112 s Y + 112 (1 - s ty).
-          const WeakFit fit = FitWeakPerspective(xy, -1, target);
-          const double sc = fit.alpha / 112.0;
-          const double tx = (fit.bx / 112.0 - 1) / sc, ty = (1 - fit.by / 112.0) / sc;
-          WriteObj(mesh_base + ".obj", ToMesh(flame, tris));
-          frames[frame] = {{"cam", {sc, tx, ty}}, {"tform", Matrix(tform)}, {"crop_size", 224}};
-          break;
-        }
-        case Format::kScreenH:
-        case Format::kScreenH1: {
-          std::vector<Eigen::Vector2d> xy(pc.size());
-          for (size_t i = 0; i < pc.size(); ++i) xy[i] = (pc[i] - centre_cam).head<2>();
-          const WeakFit fit = FitWeakPerspective(xy, 1, pix);
-          const double flip = tracker.format == Format::kScreenH ? H : H - 1;
-          std::vector<Eigen::Vector3d> screen(pc.size());
-          for (size_t i = 0; i < pc.size(); ++i) {
-            const double y_img = fit.alpha * xy[i].y() + fit.by;
-            const double depth = fit.alpha * (pc[i].z() - centre_cam.z());  // away from camera
-            screen[i] = {fit.alpha * xy[i].x() + fit.bx, flip - y_img, -depth};
-          }
-          TriangleMesh mesh = ToMesh(screen, tris);
-          if (tracker.format == Format::kScreenH) {
-            // Vertex colours, as 3DDFA-V2's dumps carry: a skin tone shaded by height.
-            for (const auto& p : model.rest) {
-              const float shade = static_cast<float>(0.9 + 0.1 * std::tanh(p.y() / 80.0));
-              mesh.colors.emplace_back(0.86f * shade, 0.66f * shade, 0.56f * shade);
-            }
-          }
-          WriteObj(mesh_base + ".obj", mesh);
-          break;
-        }
-        case Format::kMpt: {
-          std::vector<Eigen::Vector3d> metres(canon.size());
-          for (size_t i = 0; i < canon.size(); ++i) metres[i] = canon[i] / 1000.0;
-          WritePly(mesh_base + ".ply", ToMesh(metres, tris));
-          const int S = std::max(W, H), x0 = (W - S) / 2, y0 = (H - S) / 2;
-          const double r = 512.0 / S;
-          Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
-          K(0, 0) = cam.fx * r;
-          K(1, 1) = cam.fy * r;
-          K(0, 2) = (cam.cx - x0 + 0.5) * r - 0.5;
-          K(1, 2) = (cam.cy - y0 + 0.5) * r - 0.5;
-          frames[frame] = {
-              {"K", Matrix(K)}, {"R", Matrix(R_total)}, {"t", Vector(t_total / 1000.0)}};
-          break;
-        }
-        case Format::kHrn: {
-          // Deep3DFaceRecon aligns faces to a fixed scale: the crop side makes a fx = focal, so
-          // its fixed camera reproduces the image up to the principal point, which is folded in
-          // as a shear of the shape (the depth axis keeps its length): exact projections, a
-          // slightly wrong 3D shape, as a fixed-focal method gets.
-          constexpr double kFocal = 1015, kCentre = 112, kDistance = 10, kCrop = 224;
-          const Eigen::Matrix3d tform =
-              CropTransform(pix, 0, cam.fx * kCrop / kFocal, kCrop, crop_rng, 0.01);
-          const double a = tform(0, 0), bx = tform(0, 2), by = tform(1, 2);
-          const double k = 0.01;  // mm -> BFM units (about decimetres)
-          std::vector<Eigen::Vector3d> bfm(pc.size());
-          for (size_t i = 0; i < pc.size(); ++i) {
-            const Eigen::Vector3d& P = pc[i];
-            const Eigen::Vector3d x_cv(
-                k * (a * cam.fx / kFocal * P.x() + (a * cam.cx + bx - kCentre) / kFocal * P.z()),
-                k * (a * cam.fy / kFocal * P.y() +
-                     (a * cam.cy + by - (kCrop - 1 - kCentre)) / kFocal * P.z()),
-                k * P.z());
-            bfm[i] = {x_cv.x(), -x_cv.y(), kDistance - x_cv.z()};
-          }
-          WriteObj(mesh_base + ".obj", ToMesh(bfm, tris));
-          frames[frame] = {{"tform", Matrix(tform)}};
-          break;
-        }
-      }
+      Json entry = WriteTrackerFrame(ctx, tracker, model, tris, cam, f,
+                                     seq_dir + "/meshes/" + frame, crop_rng);
+      if (!entry.is_null()) frames[frame] = std::move(entry);
     }
-
-    switch (tracker.format) {
-      case Format::kPerspective: {
-        Json camera = {
-            {"K", Matrix(cam.K())}, {"R", Matrix(Rc)}, {"t", Vector(tc)}, {"dist", Json::array()}};
-        for (int i = 0; i < 5; ++i) camera["dist"].push_back(cam.distortion.coeffs[i]);
-        WriteJson(seq_dir + "/cameras.json", {{"image_size", {W, H}}, {"camera", camera}});
-        break;
-      }
-      case Format::kOrthoCrop:
-        WriteJson(seq_dir + "/cams.json", {{"frames", frames}});
-        break;
-      case Format::kMpt: {
-        const int S = std::max(W, H);
-        WriteJson(seq_dir + "/tracker.json",
-                  {{"image_size", {512, 512}},
-                   {"crop", {{"x0", (W - S) / 2}, {"y0", (H - S) / 2}, {"size", S}}},
-                   {"frames", frames}});
-        break;
-      }
-      case Format::kHrn:
-        WriteJson(seq_dir + "/hrn_cams.json", {{"focal", 1015},
-                                               {"center", 112},
-                                               {"camera_distance", 10},
-                                               {"crop_size", 224},
-                                               {"frames", frames}});
-        break;
-      default:
-        break;
-    }
+    WriteTrackerCameras(ctx, tracker, cam, seq_dir, frames);
   }
 }
 
@@ -568,12 +609,14 @@ void GenerateDataset(const SynthConfig& config, const std::string& out_dir) {
     const Identity& id = identities[p.subject_index];
     auto identity = [&](const Eigen::Vector3d& x) -> Eigen::Vector3d { return id.Apply(x); };
     for (int t = 0; t < config.num_frames; ++t) {
+      // Multiface's layout (protocol 5.5): the mesh head-relative, the head pose beside it.
       const Rigid3d head = scripts.back().poses[t].WorldFromCanonical();
       const std::vector<Eigen::Vector3d> canon =
           Deform(gt.rest, identity, scripts.back().weights[t], nullptr);
-      std::vector<Eigen::Vector3f> world(canon.size());
-      for (size_t v = 0; v < canon.size(); ++v) world[v] = (head * canon[v]).cast<float>();
-      WriteMultifaceBin(mesh_dir + "/" + p.frames[t] + ".bin", world);
+      std::vector<Eigen::Vector3f> relative(canon.size());
+      for (size_t v = 0; v < canon.size(); ++v) relative[v] = canon[v].cast<float>();
+      WriteMultifaceBin(mesh_dir + "/" + p.frames[t] + ".bin", relative);
+      WriteTextFile(mesh_dir + "/" + p.frames[t] + "_transform.txt", HeadPoseText(head));
       frame_lists[p.subject_index] += p.segment + " " + p.frames[t] + "\n";
     }
     sequences.push_back({{"id", p.id},

@@ -1,8 +1,9 @@
 #pragma once
 
-// The synthetic Multiface-style subset (issue 6; synthetic/README.md documents every model):
+// The synthetic Multiface-style subset (synthetic/README.md documents every model):
 //   OUT/gt/benchmark.json, OUT/gt/<subject>/{KRT, frame_list.txt,
-//   tracked_mesh/<segment>/<frame>.bin} OUT/pred/<tracker>/method.json,
+//   tracked_mesh/<segment>/{<frame>.bin, <frame>_transform.txt}} (head-relative meshes and the
+//   head pose, as Multiface stores them), OUT/pred/<tracker>/method.json,
 //   OUT/pred/<tracker>/<sequence id>/... in the tracker's native adapter conventions
 //   (docs/adapters.md).
 // Everything is a function of the config and the seed: the same inputs give byte-identical files.

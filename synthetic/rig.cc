@@ -6,12 +6,12 @@
 namespace ssme::synthetic {
 
 Rig MultifaceRig(double scale) {
-  struct Spec {
+  struct Placement {
     const char* name;
     double yaw, pitch, distance, fx, fy, cx, cy;
     std::array<double, 5> dist;
   };
-  const Spec specs[] = {
+  const Placement placements[] = {
       {"400002", 0, 0, 1000, 7010, 7008, 668.2, 1021.7, {0, 0, 0, 0, 0}},
       {"400009", 40, 0, 1050, 6980, 6983, 664.9, 1027.3, {-0.06, 0.25, 2e-4, -1e-4, 0}},
       {"400013", -40, 0, 1030, 7040, 7037, 670.4, 1019.8, {0.04, 0, 0, 0, 0}},
@@ -22,7 +22,7 @@ Rig MultifaceRig(double scale) {
   rig.width = static_cast<int>(std::lround(1334 * scale));
   rig.height = static_cast<int>(std::lround(2048 * scale));
   const Eigen::Vector3d target(0, -5, 20), up(0, 1, 0);
-  for (const Spec& s : specs) {
+  for (const Placement& s : placements) {
     const double yaw = s.yaw * std::numbers::pi / 180, pitch = s.pitch * std::numbers::pi / 180;
     const Eigen::Vector3d centre =
         target + s.distance * Eigen::Vector3d(std::sin(yaw) * std::cos(pitch), std::sin(pitch),

@@ -50,8 +50,8 @@ def fail(message):
 
 
 def fetch_tarball(workdir):
-    spec = f"{PACKAGE}@{VERSION}"
-    out = subprocess.run(["npm", "pack", spec, "--json"], cwd=workdir, check=True,
+    package_spec = f"{PACKAGE}@{VERSION}"
+    out = subprocess.run(["npm", "pack", package_spec, "--json"], cwd=workdir, check=True,
                          capture_output=True, text=True).stdout
     info = json.loads(out)[0]
     if info.get("version") != VERSION:

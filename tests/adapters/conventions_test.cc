@@ -1,4 +1,4 @@
-// Convention mistakes per adapter that prediction_test.cc does not cover (issue 5.5): each one is
+// Convention mistakes per adapter that prediction_test.cc does not cover: each one is
 // an InputError naming the file and the frame, either from the side-file checks or from the
 // sanity checks (method.json "sanity_check": "error", as the fixture writes it). The mistakes
 // that cannot be detected are measured through the metrics in equivalence_test.cc.
@@ -8,6 +8,7 @@
 #include <regex>
 
 #include "adapters/adapter_common.h"
+#include "adapters/camera_conventions.h"
 #include "adapters/prediction.h"
 #include "adapters/prediction_fixture.h"
 #include "core/error.h"
@@ -284,32 +285,38 @@ TEST_CASE("perspective and screen mistakes") {
   }
 }
 
-TEST_CASE("EMOCA's scaling_factor: options.prescale vs a tform composed with the exact resize") {
-  // EMOCA's TestData rescales the image by scaling_factor (0.25 in its demo) with skimage, whose
-  // pixel-centre resize maps p' = (p + 0.5) f - 0.5. SPEC 5's prescale divides by f instead, so
-  // the two differ by (0.5 / f - 0.5) px (1.5 px for f = 0.25, in x and y). The export recipe in
-  // docs/adapters.md composes tform with the exact resize (tform A, prescale 1).
+TEST_CASE("EMOCA's scaling_factor: options.prescale is the pixel-centre resize of skimage/OpenCV") {
+  // EMOCA's TestData rescales the image by scaling_factor f (0.25 in its demo) with skimage, whose
+  // resize (like cv::resize) samples pre-scaled pixel p' at original (p' + 0.5) / f - 0.5, i.e. it
+  // maps original pixel p to p' = (p + 0.5) f - 0.5. protocol 5.10's prescale undoes exactly that,
+  // so prescale f with the dataset's tform equals prescale 1 with tform composed with the resize
+  // (docs/adapters.md's EMOCA recipe); the former divide-by-f rule was 0.5 / f - 0.5 = 1.5 px off.
   const double f = 0.25;
   const Eigen::Matrix3d tform = Fixture::CropTform(f);
-  Eigen::Matrix3d resize = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d resize = Eigen::Matrix3d::Identity();  // original p -> pre-scaled p'
   resize(0, 0) = resize(1, 1) = f;
   resize(0, 2) = resize(1, 2) = 0.5 * f - 0.5;
-  const OrthographicCamera spec = adapter_internal::OrthoCropCamera(8, 0.01, -0.02, tform, 224, f);
-  const OrthographicCamera exact =
-      adapter_internal::OrthoCropCamera(8, 0.01, -0.02, tform * resize, 224, 1);
+  const OrthographicCamera definition = OrthoCropCamera(8, 0.01, -0.02, tform, 224, f);
+  const OrthographicCamera exact = OrthoCropCamera(8, 0.01, -0.02, tform * resize, 224, 1);
+  CHECK((definition.A - exact.A).norm() < 1e-9 * exact.A.norm());
   for (const Eigen::Vector3d& x :
        {Eigen::Vector3d(0.03, -0.05, 0.01), Eigen::Vector3d(-0.08, 0.06, -0.02)}) {
-    const Eigen::Vector3d a = spec.ToView(x), b = exact.ToView(x);
-    CHECK(b.x() - a.x() == Approx(0.5 / f - 0.5).margin(1e-9));
-    CHECK(b.y() - a.y() == Approx(0.5 / f - 0.5).margin(1e-9));
-    CHECK(b.z() == Approx(a.z()).margin(1e-12));
-    // The exact mapping, written out: crop pixel c -> pre-scaled p' -> original (p' + 0.5) / f -
-    // 0.5.
+    const Eigen::Vector3d a = definition.ToView(x), b = exact.ToView(x);
+    CHECK(a.x() == Approx(b.x()).margin(1e-9));
+    CHECK(a.y() == Approx(b.y()).margin(1e-9));
+    CHECK(a.z() == Approx(b.z()).margin(1e-12));
+    // The rule written out: crop pixel c -> pre-scaled p' = inv(tform) c -> original pixel
+    // (p' + 0.5) / f - 0.5, where the resize samples p'.
     const Eigen::Vector3d c((8 * (x.x() + 0.01) + 1) * 112, (-8 * (x.y() - 0.02) + 1) * 112, 1);
     const Eigen::Vector3d p = tform.inverse() * c;
-    CHECK(b.x() == Approx((p.x() + 0.5) / f - 0.5).margin(1e-9));
-    CHECK(b.y() == Approx((p.y() + 0.5) / f - 0.5).margin(1e-9));
+    CHECK(a.x() == Approx((p.x() + 0.5) / f - 0.5).margin(1e-9));
+    CHECK(a.y() == Approx((p.y() + 0.5) / f - 0.5).margin(1e-9));
+    CHECK(std::abs(a.x() - p.x() / f) == Approx(0.5 / f - 0.5).margin(1e-9));
   }
+  // With prescale 1 the image pixel is p' itself.
+  const OrthographicCamera one = OrthoCropCamera(8, 0.01, -0.02, tform, 224, 1);
+  const Eigen::Vector3d c((8 * (0.03 + 0.01) + 1) * 112, (-8 * (-0.05 - 0.02) + 1) * 112, 1);
+  CHECK(one.ToView({0.03, -0.05, 0.01}).head<2>().isApprox((tform.inverse() * c).head<2>(), 1e-12));
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// Adapter equivalence through the metrics (issue 5.5): one predicted geometry, written in every
+// Adapter equivalence through the metrics: one predicted geometry, written in every
 // adapter's native conventions, loaded through LoadMethod + OpenPrediction (the runner's path) and
 // scored with ComputeSsme and ComputeCdSequence against one GT tree loaded by LoadGroundTruth.
 //
@@ -128,7 +128,7 @@ struct Scene {
         name, face.vertices.size(), regions_json, kp);
   }
 
-  // GT tree (SPEC 5): the relief face, rotating and translating, with a moving mouth.
+  // GT tree (protocol 5): the relief face, rotating and translating, with a moving mouth.
   void WriteGt() {
     const std::string dir = root + "/gt";
     const PinholeCamera c = GtCamera();
@@ -210,7 +210,7 @@ struct Scene {
     return dir;
   }
 
-  // The same camera for an image twice the GT size: u_p = (u + 0.5) 2 - 0.5 (SPEC 5).
+  // The same camera for an image twice the GT size: u_p = (u + 0.5) 2 - 0.5 (protocol 5).
   std::string WritePerspectiveDouble() const {
     const std::string dir = MethodDir("perspective_2x", "perspective", "");
     WriteMeshes(dir, world, /*ply=*/true);
@@ -314,8 +314,8 @@ struct Scene {
   }
 
   // ortho_crop: tform maps (pre-scaled) original pixels to 224 crop pixels (upsampling by 2.2 /
-  // prescale, rotated by 0.1 rad, face centre to the crop centre). FLAME-like X inverts SPEC 5's
-  // projection per vertex; its depth scale keeps X a proper similarity of (u, v, d).
+  // prescale, rotated by 0.1 rad, face centre to the crop centre). FLAME-like X inverts protocol
+  // 5's projection per vertex; its depth scale keeps X a proper similarity of (u, v, d).
   static Eigen::Matrix3d CropTform(double prescale) {
     const double mu = 2.2 / prescale;
     Eigen::Matrix3d t = Eigen::Matrix3d::Identity();
@@ -337,7 +337,9 @@ struct Scene {
     std::vector<std::vector<Eigen::Vector3d>> flame(kF);
     for (int t = 0; t < kF; ++t) {
       for (const Eigen::Vector3d& sc : screen[t]) {
-        const Eigen::Vector3d c = tform * Eigen::Vector3d(prescale * sc.x(), prescale * sc.y(), 1);
+        // Pre-scaled pixel p' = (u + 0.5) prescale - 0.5 (protocol 5.10), crop c = tform p'.
+        const Eigen::Vector3d c = tform * Eigen::Vector3d((sc.x() + 0.5) * prescale - 0.5,
+                                                          (sc.y() + 0.5) * prescale - 0.5, 1);
         const double x_ndc = c.x() / k - 1, y_ndc = c.y() / k - 1;
         flame[t].emplace_back(x_ndc / s - tx, -y_ndc / s - ty, -(lambda * sc.z()) / s);
       }
@@ -603,7 +605,7 @@ TEST_CASE("Warned convention mistakes: numbers still computed, and visibly wrong
   CHECK(face.coverage < right.ssme.regions[0].coverage - 0.05);
   if (face.ssme) CHECK(*face.ssme > 2 * *right.ssme.regions[0].ssme);
   // Metres in a millimetre perspective setup: the face collapses onto the principal point, so no
-  // region keeps the coverage SSME needs (SPEC 2.8): every SSME is null with the reason.
+  // region keeps the coverage SSME needs (protocol 2.8): every SSME is null with the reason.
   const std::string metres = warn(scene.WritePerspective());
   for (int t = 0; t < kF; ++t) {
     std::vector<Eigen::Vector3f> v;

@@ -66,8 +66,8 @@ TEST_CASE("GT: mesh files sorted numerically, KRT camera, obj vertices") {
   const GtDataset gt = LoadGroundTruth(tree.dir);
   REQUIRE(gt.sequences.size() == 1);
   const GtSequence& seq = gt.sequences[0];
-  CHECK(seq.spec.frames == std::vector<std::string>{"1", "2", "10"});
-  CHECK(gt.spec.width == 1024);
+  CHECK(seq.definition.frames == std::vector<std::string>{"1", "2", "10"});
+  CHECK(gt.definition.width == 1024);
   CHECK(seq.camera.fx == 1000);
   CHECK(seq.camera.fy == 1100);
   CHECK(seq.camera.cx == 512);
@@ -85,23 +85,25 @@ TEST_CASE("GT: mesh files sorted numerically, KRT camera, obj vertices") {
 TEST_CASE("GT: frame_list.txt order and segment filter, frames from benchmark.json") {
   Tree tree = MakeTree("framelist", kSeqE01);
   WriteText(tree.dir + "/s1/frame_list.txt", "E02 000005\nE01 10\n\nE01 1\r\nE03 7\n");
-  CHECK(LoadGroundTruth(tree.dir).sequences[0].spec.frames == std::vector<std::string>{"10", "1"});
+  CHECK(LoadGroundTruth(tree.dir).sequences[0].definition.frames ==
+        std::vector<std::string>{"10", "1"});
   tree = MakeTree("framesjson",
                   R"({"id": "a", "subject": "s1", "segment": "E01", "camera": "400002",
                       "frames": ["2", "1"]})");
   WriteText(tree.dir + "/s1/frame_list.txt", "E01 10\n");
-  CHECK(LoadGroundTruth(tree.dir).sequences[0].spec.frames == std::vector<std::string>{"2", "1"});
+  CHECK(LoadGroundTruth(tree.dir).sequences[0].definition.frames ==
+        std::vector<std::string>{"2", "1"});
   // A frame_list.txt without lines for the segment falls back to the mesh files.
   tree = MakeTree("framelist_other", kSeqE01);
   WriteText(tree.dir + "/s1/frame_list.txt", "E02 000005\n");
-  CHECK(LoadGroundTruth(tree.dir).sequences[0].spec.frames ==
+  CHECK(LoadGroundTruth(tree.dir).sequences[0].definition.frames ==
         std::vector<std::string>{"1", "2", "10"});
 }
 
 TEST_CASE("GT: .bin meshes take the topology triangles, else the segment's first .obj") {
   Tree tree = MakeTree("bin_topology", kSeqE02, "", /*topology_triangles=*/true);
   GtDataset gt = LoadGroundTruth(tree.dir);
-  CHECK(gt.sequences[0].spec.frames == std::vector<std::string>{"000005", "000006"});
+  CHECK(gt.sequences[0].definition.frames == std::vector<std::string>{"000005", "000006"});
   CHECK(gt.sequences[0].source->Triangles() == tree.face.triangles);
   const MeshFrame frame = gt.sequences[0].source->LoadFrame(1);
   CHECK(frame.vertices[7].x() == tree.face.vertices[7].x() + 6);
@@ -117,36 +119,149 @@ TEST_CASE("GT: .bin meshes take the topology triangles, else the segment's first
   CHECK(gt.sequences[0].source->Triangles() == reversed);
 }
 
-TEST_CASE("GT: head pose X' = R X + t from <frame>_transform.txt") {
-  for (int via_json = 0; via_json < 2; ++via_json) {
-    const Tree tree = MakeTree(fmt::format("headpose{}", via_json), kSeqE01,
-                               via_json ? ", \"options\": {\"apply_head_pose\": true}" : "");
-    for (const char* frame : {"1", "2"}) {
-      WriteText(tree.dir + "/s1/tracked_mesh/E01/" + frame + "_transform.txt",
-                "0 -1 0 5\n1 0 0 6\n0 0 1 7\n");
-    }
-    WriteText(tree.dir + "/s1/tracked_mesh/E01/10_transform.txt",
-              "0 -1 0 5\n1 0 0 6\n0 0 1 7\n0 0 0 1\n");
-    GtOptions options;
-    options.apply_head_pose = !via_json;
-    const GtDataset gt = LoadGroundTruth(tree.dir, options);
-    const MeshFrame frame = gt.sequences[0].source->LoadFrame(0);  // "1": x shifted by 1
-    const Eigen::Vector3f x = tree.face.vertices[4] + Eigen::Vector3f(1, 0, 0);
-    CHECK(frame.vertices[4].x() == Approx(-x.y() + 5));
-    CHECK(frame.vertices[4].y() == Approx(x.x() + 6));
-    CHECK(frame.vertices[4].z() == Approx(x.z() + 7));
-    CHECK_NOTHROW(gt.sequences[0].source->LoadFrame(2));
+void WriteHeadPoses(const Tree& tree, const std::vector<std::string>& frames) {
+  for (const std::string& frame : frames) {
+    // "10" also carries the optional 4th row.
+    WriteText(
+        tree.dir + "/s1/tracked_mesh/E01/" + frame + "_transform.txt",
+        frame == "10" ? "0 -1 0 5\n1 0 0 6\n0 0 1 7\n0 0 0 1\n" : "0 -1 0 5\n1 0 0 6\n0 0 1 7\n");
   }
-  const Tree tree = MakeTree("headpose_missing", kSeqE01);
-  GtOptions options;
-  options.apply_head_pose = true;
-  REQUIRE_THROWS_WITH(LoadGroundTruth(tree.dir, options), Catch::Contains("1_transform.txt"));
+}
+
+// Frame "1" (x shifted by 1) under the transform of WriteHeadPoses.
+void CheckPoseApplied(const GtDataset& gt, const Tree& tree) {
+  const MeshFrame frame = gt.sequences[0].source->LoadFrame(0);
+  const Eigen::Vector3f x = tree.face.vertices[4] + Eigen::Vector3f(1, 0, 0);
+  CHECK(frame.vertices[4].x() == Approx(-x.y() + 5));
+  CHECK(frame.vertices[4].y() == Approx(x.x() + 6));
+  CHECK(frame.vertices[4].z() == Approx(x.z() + 7));
+  CHECK_NOTHROW(gt.sequences[0].source->LoadFrame(2));
+}
+
+TEST_CASE("GT: head pose X' = R X + t from <frame>_transform.txt, by default") {
+  // Every frame has a transform: applied without any option, by benchmark.json true or GtOptions.
+  for (int how = 0; how < 3; ++how) {
+    const Tree tree = MakeTree(fmt::format("headpose{}", how), kSeqE01,
+                               how == 1 ? ", \"options\": {\"apply_head_pose\": true}" : "");
+    WriteHeadPoses(tree, {"1", "2", "10"});
+    GtOptions options;
+    if (how == 2) options.apply_head_pose = true;
+    const GtDataset gt = LoadGroundTruth(tree.dir, options);
+    const GtSequence& seq = gt.sequences[0];
+    CHECK(seq.head_pose_applied);
+    CHECK(seq.head_pose_files == 3);
+    REQUIRE(seq.head_pose_paths.size() == 3);
+    CHECK(seq.head_pose_paths[2] == tree.dir + "/s1/tracked_mesh/E01/10_transform.txt");
+    CheckPoseApplied(gt, tree);
+  }
+  // No transform file: nothing to apply.
+  {
+    const Tree tree = MakeTree("headpose_none", kSeqE01);
+    const GtDataset gt = LoadGroundTruth(tree.dir);
+    CHECK_FALSE(gt.sequences[0].head_pose_applied);
+    CHECK(gt.sequences[0].head_pose_files == 0);
+    CHECK(gt.sequences[0].head_pose_paths.empty());
+    CHECK(gt.sequences[0].source->LoadFrame(0).vertices[4] ==
+          tree.face.vertices[4] + Eigen::Vector3f(1, 0, 0));
+  }
+  // apply_head_pose false: the files are ignored (also a broken one).
+  {
+    const Tree tree =
+        MakeTree("headpose_off", kSeqE01, ", \"options\": {\"apply_head_pose\": false}");
+    WriteHeadPoses(tree, {"1", "2"});
+    WriteText(tree.dir + "/s1/tracked_mesh/E01/10_transform.txt", "not a pose\n");
+    const GtDataset gt = LoadGroundTruth(tree.dir);
+    CHECK_FALSE(gt.sequences[0].head_pose_applied);
+    CHECK(gt.sequences[0].head_pose_files == 3);
+    CHECK(gt.sequences[0].head_pose_paths.empty());
+    CHECK(gt.sequences[0].source->LoadFrame(0).vertices[4] ==
+          tree.face.vertices[4] + Eigen::Vector3f(1, 0, 0));
+    // GtOptions overrides benchmark.json.
+    GtOptions options;
+    options.apply_head_pose = true;
+    REQUIRE_THROWS_WITH(LoadGroundTruth(tree.dir, options),
+                        Catch::Contains("10_transform.txt:1") && Catch::Contains("4 numbers"));
+  }
+}
+
+TEST_CASE("GT: head pose files on some frames only, or on none with apply_head_pose true") {
+  const Tree tree = MakeTree("headpose_mixed", kSeqE01);
+  WriteHeadPoses(tree, {"2"});
+  // Frames 1 and 10 have none: listed, with the count and the folder.
+  REQUIRE_THROWS_WITH(LoadGroundTruth(tree.dir),
+                      Catch::Contains("benchmark.json: sequences[0] (\"a\")") &&
+                          Catch::Contains("2 of 3 frames have no head pose") &&
+                          Catch::Contains("tracked_mesh/E01") && Catch::Contains(": 1, 10;") &&
+                          Catch::Contains("apply_head_pose"));
+  GtOptions off;
+  off.apply_head_pose = false;
+  CHECK_FALSE(LoadGroundTruth(tree.dir, off).sequences[0].head_pose_applied);
+
+  // Many frames: the first five and the count of the others.
+  const Tree many = MakeTree("headpose_many", kSeqE02, "", true);
+  for (int f = 7; f < 20; ++f) {
+    test::WriteBin(many.dir + fmt::format("/s1/tracked_mesh/E02/{:06d}.bin", f),
+                   many.face.vertices);
+  }
+  WriteText(many.dir + "/s1/tracked_mesh/E02/000012_transform.txt", "1 0 0 0\n0 1 0 0\n0 0 1 0\n");
+  REQUIRE_THROWS_WITH(LoadGroundTruth(many.dir),
+                      Catch::Contains("14 of 15 frames") &&
+                          Catch::Contains("000005, 000006, 000007, 000008, 000009, ... (9 more)"));
+
+  const Tree none =
+      MakeTree("headpose_missing", kSeqE01, ", \"options\": {\"apply_head_pose\": true}");
+  REQUIRE_THROWS_WITH(LoadGroundTruth(none.dir), Catch::Contains("frame 1:") &&
+                                                     Catch::Contains("1_transform.txt") &&
+                                                     Catch::Contains("apply_head_pose is true"));
   WriteText(tree.dir + "/bad_transform.txt", "1 0 0 0\n0 2 0 0\n0 0 1 0\n");
   REQUIRE_THROWS_WITH(ReadHeadPose(tree.dir + "/bad_transform.txt"),
                       Catch::Contains("bad_transform.txt") && Catch::Contains("not a rotation"));
   WriteText(tree.dir + "/short_transform.txt", "1 0 0 0\n0 1 0\n");
   REQUIRE_THROWS_WITH(ReadHeadPose(tree.dir + "/short_transform.txt"),
                       Catch::Contains("short_transform.txt:2"));
+  // A broken transform of an applied sequence is refused when the tree is loaded.
+  WriteHeadPoses(tree, {"1", "10"});
+  WriteText(tree.dir + "/s1/tracked_mesh/E01/10_transform.txt", "1 0 0 0\n0 1 0 0\n0 0 -1 0\n");
+  REQUIRE_THROWS_WITH(LoadGroundTruth(tree.dir),
+                      Catch::Contains("E01/10_transform.txt") && Catch::Contains("not a rotation"));
+}
+
+TEST_CASE("GT: frame spacing, the usual step and its gaps (protocol 5.6)") {
+  auto spacing = [](std::vector<std::string> frames) { return ComputeFrameSpacing(frames); };
+  // Multiface lists every third frame; one dropped frame is a gap of 6.
+  FrameSpacing s = spacing({"000102", "000105", "000108", "000114", "000117"});
+  REQUIRE(s.step);
+  CHECK(*s.step == 3);
+  REQUIRE(s.gaps.size() == 1);
+  CHECK(s.gaps[0] == FrameGap{"000108", "000114", 6});
+  CHECK(FrameGapWarning(s.gaps[0], 3) ==
+        "frame gap: 000108 -> 000114 is a step of 6, the usual step is 3");
+  // Even count of differences: the lower middle value (a difference that occurs).
+  s = spacing({"0", "1", "2", "4", "6"});  // steps 1, 1, 2, 2
+  CHECK(*s.step == 1);
+  CHECK(s.gaps == std::vector<FrameGap>{{"2", "4", 2}, {"4", "6", 2}});
+  s = spacing({"10", "20"});
+  CHECK(*s.step == 10);
+  CHECK(s.gaps.empty());
+  // Listed order, not numeric order: a step back is a gap too.
+  s = spacing({"5", "6", "7", "3", "4"});  // steps 1, 1, -4, 1
+  CHECK(*s.step == 1);
+  CHECK(s.gaps == std::vector<FrameGap>{{"7", "3", -4}});
+  // No step: one frame, a name that is not all digits, more than 18 significant digits.
+  CHECK_FALSE(spacing({"000102"}).step);
+  CHECK_FALSE(spacing({"000102", "a000105"}).step);
+  CHECK(spacing({"000102", "a000105"}).gaps.empty());
+  CHECK_FALSE(spacing({"1", "1234567890123456789"}).step);
+  CHECK(*spacing({"0", "00999999999999999999"}).step == 999999999999999999);
+
+  // Through the loader: frames from frame_list.txt.
+  Tree tree = MakeTree("spacing", kSeqE01);
+  WriteText(tree.dir + "/s1/frame_list.txt", "E01 1\nE01 2\nE01 10\n");
+  const GtDataset gt = LoadGroundTruth(tree.dir);
+  const GtSequence& seq = gt.sequences[0];
+  CHECK(*seq.spacing.step == 1);
+  CHECK(seq.spacing.gaps == std::vector<FrameGap>{{"2", "10", 8}});
+  CHECK(seq.frames_source == tree.dir + "/s1/frame_list.txt");
 }
 
 TEST_CASE("GT: errors name the file and the problem") {

@@ -10,7 +10,7 @@
 // Orthographic family: screen coordinates s = A V + b of vertices V_t (A a scaled rotation).
 // Written
 //   as screen (each y_flip) and ortho_crop (prescale 1 and 0.25), with FLAME-like X obtained by
-//   inverting SPEC 5's projection per vertex.
+//   inverting protocol 5's projection per vertex.
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -73,19 +73,19 @@ struct Fixture {
   explicit Fixture(const std::string& name) {
     root = ScratchDir(name);
     gt.dir = root + "/gt";
-    gt.spec.name = "fixture";
-    gt.spec.width = kWidth;
-    gt.spec.height = kHeight;
+    gt.definition.name = "fixture";
+    gt.definition.width = kWidth;
+    gt.definition.height = kHeight;
     gt.topology = MakeTopology(face);
     GtSequence seq;
-    seq.spec.id = "seq";
+    seq.definition.id = "seq";
     seq.camera = GtCamera();
     std::vector<std::optional<MeshFrame>> gt_frames;
     ortho_a =
         1.3 * Eigen::AngleAxisd(0.05, Eigen::Vector3d(1, 0.5, 0).normalized()).toRotationMatrix();
     ortho_b = {322, 236, 0};
     for (int t = 0; t < kFrames; ++t) {
-      seq.spec.frames.push_back(FrameName(t));
+      seq.definition.frames.push_back(FrameName(t));
       MeshFrame g;
       g.camera = seq.camera;
       std::vector<Eigen::Vector3f> x, v;
@@ -106,8 +106,9 @@ struct Fixture {
       ortho_vertices.push_back(v);
       screen.push_back(s);
     }
-    seq.source = std::make_shared<InMemoryFrameSource>(face.triangles, gt_frames, seq.spec.frames);
-    gt.spec.sequences.push_back(seq.spec);
+    seq.source =
+        std::make_shared<InMemoryFrameSource>(face.triangles, gt_frames, seq.definition.frames);
+    gt.definition.sequences.push_back(seq.definition);
     gt.sequences.push_back(seq);
   }
 
@@ -305,8 +306,10 @@ struct Fixture {
     std::vector<std::vector<Eigen::Vector3f>> flame(kFrames);
     for (int t = 0; t < kFrames; ++t) {
       for (const Eigen::Vector3d& sc : screen[t]) {
-        // Invert SPEC 5: pixel * prescale -> crop c = tform p -> ndc = c / k - 1 -> X.
-        const Eigen::Vector3d c = tform * Eigen::Vector3d(prescale * sc.x(), prescale * sc.y(), 1);
+        // Invert protocol 5.10: pre-scaled pixel p' = (u + 0.5) prescale - 0.5 -> crop
+        // c = tform p' -> ndc = c / k - 1 -> X.
+        const Eigen::Vector3d c = tform * Eigen::Vector3d((sc.x() + 0.5) * prescale - 0.5,
+                                                          (sc.y() + 0.5) * prescale - 0.5, 1);
         const double x_ndc = c.x() / k - 1, y_ndc = c.y() / k - 1;
         flame[t].emplace_back(x_ndc / s - tx, -y_ndc / s - ty, -(lambda * sc.z()) / s);
       }

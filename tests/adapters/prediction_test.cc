@@ -1,8 +1,11 @@
 #include "adapters/prediction.h"
 
 #include <catch2/catch.hpp>
+#include <fstream>
+#include <iterator>
 
 #include "adapters/adapter_common.h"
+#include "adapters/camera_conventions.h"
 #include "adapters/prediction_fixture.h"
 #include "core/error.h"
 
@@ -111,13 +114,14 @@ TEST_CASE("Temporal smoothing: a second entry, equal across equivalent adapters"
   const std::string b = fx.WriteMpt("mpt_s", "\"units_to_mm\": 1000, \"temporal_sigma\": 1");
   const std::vector<MethodEntry> entries = LoadMethod(a);
   REQUIRE(entries.size() == 2);
-  CHECK(entries[0].id == "persp_s");
-  CHECK(entries[0].spec.category == "single-image");
-  CHECK(entries[0].temporal_sigma == 0);
-  CHECK(entries[1].id == "persp_s_smoothed");
-  CHECK(entries[1].folder == "persp_s");
-  CHECK(entries[1].spec.category == "sequence");
-  CHECK(entries[1].temporal_sigma == 1);
+  CHECK(entries[0].method.id == "persp_s");
+  CHECK(entries[0].method.category == "single-image");
+  CHECK(entries[0].method.temporal_sigma == 0);
+  CHECK(entries[1].method.id == "persp_s_smoothed");
+  CHECK(entries[1].method.folder == "persp_s");
+  CHECK(entries[1].method.category == "sequence");
+  CHECK(entries[1].definition.category == "single-image");
+  CHECK(entries[1].method.temporal_sigma == 1);
   const PredictionSequence sa = Open(fx, a, 1), sb = Open(fx, b, 1);
   double worst = 0, moved = 0;
   for (int t = 0; t < kFrames; ++t) {
@@ -141,6 +145,7 @@ TEST_CASE("Frame matching: missing frames, unmatched files, duplicate meshes") {
   CHECK(seq.missing_frames == std::vector<size_t>{3});
   REQUIRE(seq.unmatched_files.size() == 1);
   CHECK_THAT(seq.unmatched_files[0], Catch::EndsWith("000099.obj"));
+  CHECK_THAT(seq.unmatched_files[0], !Catch::StartsWith("/"));
   CHECK_FALSE(seq.source->HasFrame(3));
   CHECK(seq.source->HasFrame(4));
   CHECK(seq.source->NumFrames() == kFrames);
@@ -215,6 +220,12 @@ TEST_CASE("Convention mistakes are caught with a message naming file, frame and 
     const PredictionSequence warned = Open(fx, warn);
     REQUIRE(warned.warnings.size() == 1);
     CHECK_THAT(warned.warnings[0], Catch::Contains("project inside"));
+    // The warning names the mesh relative to the prediction root, however the root was typed.
+    CHECK_THAT(warned.warnings[0], Catch::StartsWith("offimage/seq/meshes/000000."));
+    const std::string dotted = fx.root + "/pred/./../pred/offimage";
+    MethodEntry dotted_entry = LoadMethod(warn).front();
+    dotted_entry.dir = dotted;
+    CHECK(OpenPrediction(dotted_entry, fx.gt, 0, false).warnings == warned.warnings);
     CHECK_NOTHROW(warned.source->LoadFrame(1));
     CHECK_THROWS_WITH(OpenPrediction(LoadMethod(warn).front(), fx.gt, 0, /*strict_sanity=*/true),
                       Catch::Contains("project inside"));
@@ -234,6 +245,36 @@ TEST_CASE("Missing camera / cams / tracker / hrn entries name the mesh file and 
   std::filesystem::remove(fx.root + "/pred/o/seq/cams.json");
   REQUIRE_THROWS_WITH(Open(fx, dirs[3]),
                       Catch::Contains("cams.json") && Catch::Contains("does not exist"));
+}
+
+// Replaces the first number after `key` in a side file (a JSON number or the first of an array).
+void ReplaceFirstNumber(const std::string& path, const std::string& key, const std::string& value) {
+  std::ifstream in(path);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t at = text.find(key);
+  REQUIRE(at != std::string::npos);
+  const size_t begin = text.find_first_of("-0123456789", at + key.size());
+  const size_t end = text.find_first_of(",]}", begin);
+  text.replace(begin, end - begin, value);
+  std::ofstream(path) << text;
+}
+
+TEST_CASE("Cameras the adapters compose from finite numbers must stay in range (protocol 1.6)") {
+  const Fixture fx("camera_range");
+  // An HRN focal length and a DECA scale large enough that every flow would overflow.
+  const std::string hrn = fx.WriteHrn("h");
+  ReplaceFirstNumber(fx.root + "/pred/h/seq/hrn_cams.json", "\"focal\"", "1e300");
+  REQUIRE_THROWS_WITH(Open(fx, hrn).source->LoadFrame(0),
+                      Catch::Contains("hrn_cams.json: frames.000000.tform: the crop camera") &&
+                          Catch::Contains("out of range: fx = 1e+300 is outside (0, 10000000] px"));
+  const std::string deca = fx.WriteOrthoCrop("o", 1);
+  ReplaceFirstNumber(fx.root + "/pred/o/seq/cams.json", "\"cam\"", "1e300");
+  REQUIRE_THROWS_WITH(Open(fx, deca).source->LoadFrame(0),
+                      Catch::Contains("cams.json: frame 000000: the camera made from its entry "
+                                      "is out of range: A has a value of magnitude"));
+  // A temporal_sigma whose 2 sigma^2 underflows.
+  REQUIRE_THROWS_WITH(LoadMethod(fx.MethodDir("ts", "perspective", "\"temporal_sigma\": 1e-300")),
+                      Catch::Contains("options.temporal_sigma = 1e-300 is outside [0.01, 10000]"));
 }
 
 TEST_CASE("Vertex counts, triangles and options are checked") {
@@ -302,18 +343,19 @@ TEST_CASE("hrn and ortho_crop camera folding against direct formulas") {
   tform(0, 1) += 0.1;
   REQUIRE_THROWS_WITH(adapter_internal::HrnCamera(1015, 112, 10, 224, tform, "where"),
                       Catch::Contains("where") && Catch::Contains("shears"));
-  // ortho_crop: SPEC 5 forward formula.
+  // ortho_crop: protocol 5.10 forward formula, u = (p' + 0.5) / prescale - 0.5.
   Eigen::Matrix3d t2 = Eigen::Matrix3d::Identity();
   t2.topLeftCorner<2, 2>() << 0.2, 0.05, -0.05, 0.2;
   t2(0, 2) = -30;
   t2(1, 2) = -12;
-  const OrthographicCamera o = adapter_internal::OrthoCropCamera(7.5, 0.02, -0.01, t2, 224, 0.25);
+  const OrthographicCamera o = OrthoCropCamera(7.5, 0.02, -0.01, t2, 224, 0.25);
   const Eigen::Vector3d x(0.05, -0.03, 0.02);
   const Eigen::Vector3d crop((7.5 * (x.x() + 0.02) + 1) * 112, (-7.5 * (x.y() - 0.01) + 1) * 112,
                              1);
-  const Eigen::Vector3d pixel = t2.inverse() * crop / 0.25;
+  const Eigen::Vector3d prescaled = t2.inverse() * crop;
+  const Eigen::Vector2d pixel = (prescaled.head<2>().array() + 0.5) / 0.25 - 0.5;
   const Eigen::Vector3d view = o.ToView(x);
-  CHECK((view.head<2>() - pixel.head<2>()).norm() < 1e-9);
+  CHECK((view.head<2>() - pixel).norm() < 1e-9);
   CHECK(view.z() == Approx(-7.5 * x.z()));
 }
 

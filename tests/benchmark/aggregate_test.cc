@@ -7,7 +7,7 @@ using namespace ssme;
 namespace {
 
 RegionResult Region(const std::string& name, std::vector<std::optional<double>> ssme_h,
-                    double coverage, std::optional<CdValues> cd, std::string reason = "") {
+                    double coverage, std::optional<CdStats> cd, std::string reason = "") {
   RegionResult r;
   r.name = name;
   r.ssme_h = std::move(ssme_h);
@@ -32,11 +32,11 @@ RegionResult Region(const std::string& name, std::vector<std::optional<double>> 
 
 }  // namespace
 
-TEST_CASE("SPEC 4: SSME_h is averaged over the sequences where it is defined") {
+TEST_CASE("protocol 4: SSME_h is averaged over the sequences where it is defined") {
   SequenceResult a, b;
   a.id = "a";
   b.id = "b";
-  a.regions = {Region("face", {1.0, 2.0, std::nullopt}, 0.9, CdValues{1, 2, 3, 10}),
+  a.regions = {Region("face", {1.0, 2.0, std::nullopt}, 0.9, CdStats{1, 2, 3, 10}),
                Region("ears", {std::nullopt, std::nullopt, std::nullopt}, 0.1, std::nullopt,
                       "coverage 0.1 below min_coverage 0.5")};
   b.regions = {Region("face", {3.0, std::nullopt, std::nullopt}, 0.5, std::nullopt),
@@ -53,7 +53,7 @@ TEST_CASE("SPEC 4: SSME_h is averaged over the sequences where it is defined") {
   CHECK(face.windows_used == 2);
   REQUIRE(face.ssme.has_value());
   CHECK(*face.ssme == 2.0);
-  // Not the mean of the per-sequence SSME-bars (1.5 and 3 -> 2.25): SPEC 4.
+  // Not the mean of the per-sequence SSME-bars (1.5 and 3 -> 2.25): protocol 4.
   CHECK(*face.ssme != Approx(2.25));
   CHECK(face.sequences_used == 2);
   CHECK(face.coverage == Approx(0.7));
@@ -75,8 +75,8 @@ TEST_CASE("SPEC 4: SSME_h is averaged over the sequences where it is defined") {
 
 TEST_CASE("Aggregation: CD statistics are means of per-sequence statistics") {
   SequenceResult a, b;
-  a.regions = {Region("face", {1.0}, 1, CdValues{1.0, 0.5, 0.25, 100})};
-  b.regions = {Region("face", {1.0}, 1, CdValues{3.0, 1.5, 0.75, 7})};
+  a.regions = {Region("face", {1.0}, 1, CdStats{1.0, 0.5, 0.25, 100})};
+  b.regions = {Region("face", {1.0}, 1, CdStats{3.0, 1.5, 0.75, 7})};
   const auto summary = AggregateSequences({a, b}, {"face"}, 1);
   CHECK(summary[0].cd->mean == 2.0);
   CHECK(summary[0].cd->median == 1.0);

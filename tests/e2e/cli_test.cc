@@ -1,11 +1,14 @@
-// End-to-end tests of the ssme_eval binary (issue 7.5): a hand-built plane tree with an analytic
+// End-to-end tests of the ssme_eval binary: a hand-built plane tree with an analytic
 // answer, the synthetic tiny subset (schemas, numbers equal to the library's, shard + merge and
-// resume byte-identical to a single run), and the exit codes of SPEC 6.
+// resume byte-identical to a single run), the exit codes of protocol 6, and `prepare` on the
+// synthetic Multiface-shaped tree (protocol 5.20) evaluated against its own posed GT.
 
 #include <fmt/format.h>
 #include <sys/wait.h>
 
+#include <Eigen/Geometry>
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -16,159 +19,19 @@
 
 #include "adapters/ground_truth.h"
 #include "adapters/prediction.h"
-#include "benchmark/atomic_write.h"
+#include "cli_fixture.h"
+#include "io/error_export.h"
+#include "io/file_io.h"
+#include "io/krt.h"
+#include "io/mesh_io.h"
 #include "metrics/chamfer.h"
-#include "metrics/error_map.h"
 #include "metrics/ssme.h"
+#include "synthetic/multiface_tree.h"
 
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
 using namespace ssme;
-
-namespace {
-
-const fs::path kWork = fs::current_path() / "e2e_cli_work";
-
-struct RunResult {
-  int code = -1;
-  std::string err;
-};
-
-RunResult Run(const std::string& args) {
-  static int counter = 0;
-  const fs::path err = kWork / fmt::format("stderr_{}.txt", counter++);
-  fs::create_directories(kWork);
-  const std::string command =
-      fmt::format("{} {} > {}.stdout 2> {}", SSME_EVAL_EXE, args, err.string(), err.string());
-  const int status = std::system(command.c_str());
-  RunResult result;
-  result.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  result.err = ReadWholeFile(err.string());
-  return result;
-}
-
-void WriteText(const fs::path& path, const std::string& text) {
-  fs::create_directories(path.parent_path());
-  std::ofstream(path) << text;
-}
-
-json ReadJson(const fs::path& path) { return json::parse(ReadWholeFile(path.string())); }
-
-// Every output file below `dir` except the cache, relative path -> bytes.
-std::map<std::string, std::string> Outputs(const fs::path& dir) {
-  std::map<std::string, std::string> files;
-  for (const auto& item : fs::recursive_directory_iterator(dir)) {
-    const std::string relative = fs::relative(item.path(), dir).generic_string();
-    if (!item.is_regular_file() || relative.rfind("cache/", 0) == 0) continue;
-    files[relative] = ReadWholeFile(item.path().string());
-  }
-  return files;
-}
-
-void CheckSameOutputs(const fs::path& a, const fs::path& b) {
-  const auto fa = Outputs(a), fb = Outputs(b);
-  std::set<std::string> names_a, names_b;
-  for (const auto& [name, bytes] : fa) names_a.insert(name);
-  for (const auto& [name, bytes] : fb) names_b.insert(name);
-  REQUIRE(names_a == names_b);
-  for (const auto& [name, bytes] : fa) {
-    INFO(name);
-    CHECK(bytes == fb.at(name));
-  }
-}
-
-// ---- A hand-built tree: a fronto-parallel plane grid translating in X ----
-// Camera fx = fy = 50, image 64 x 48; plane at Z = 100 mm, 9 x 7 vertices 10 mm apart. The GT moves
-// by 0.2 mm per frame (0.1 px per frame). The "double" prediction moves by 0.4 mm per frame, so
-// |f - f'| = 0.1 h px for every pixel and SSME_h = 0.1 h, SSME-bar = 0.1 (N_H + 1) / 2. The "exact"
-// prediction is the GT itself: SSME 0, CD 0, coverage 1.
-constexpr int kPlaneFrames = 8;
-
-std::string PlaneObj(double shift_x) {
-  std::string obj;
-  for (int j = 0; j < 7; ++j) {
-    for (int i = 0; i < 9; ++i) {
-      obj += fmt::format("v {} {} 100\n", -40 + 10 * i + shift_x, -30 + 10 * j);
-    }
-  }
-  for (int j = 0; j + 1 < 7; ++j) {
-    for (int i = 0; i + 1 < 9; ++i) {
-      const int a = j * 9 + i + 1, b = a + 1, c = a + 9, d = c + 1;
-      obj += fmt::format("f {} {} {}\nf {} {} {}\n", a, b, d, a, d, c);
-    }
-  }
-  return obj;
-}
-
-std::string PlaneTopology() {
-  // Keypoints at grid vertices (x, y): eyes at y = -10, subnasale (0, 10), mouth corners y = 20.
-  auto vid = [](int x, int y) { return (y + 30) / 10 * 9 + (x + 40) / 10; };
-  json topo = {{"name", "plane"}, {"num_vertices", 63}};
-  std::vector<int> all(63);
-  for (int i = 0; i < 63; ++i) all[i] = i;
-  topo["regions"] = {{"face", all}};
-  json keypoints = json::array();
-  for (auto [x, y] : std::vector<std::pair<int, int>>{
-           {-20, -10}, {-10, -10}, {10, -10}, {20, -10}, {0, 10}, {-10, 20}, {10, 20}}) {
-    keypoints.push_back({{"vertex", vid(x, y)}});
-  }
-  topo["keypoints7"] = keypoints;
-  return topo.dump(1);
-}
-
-std::vector<std::string> PlaneFrames() {
-  std::vector<std::string> frames;
-  for (int t = 0; t < kPlaneFrames; ++t) frames.push_back(fmt::format("{:06d}", t));
-  return frames;
-}
-
-void AddPlaneMethod(const fs::path& pred, const std::string& folder, const std::string& name,
-                    double speed, const std::string& category = "sequence") {
-  const fs::path dir = pred / folder;
-  WriteText(dir / "method.json", json({{"name", name},
-                                       {"adapter", "perspective"},
-                                       {"topology", "topology.json"},
-                                       {"category", category},
-                                       {"options", json::object()}})
-                                     .dump(1));
-  WriteText(dir / "topology.json", PlaneTopology());
-  WriteText(dir / "s1" / "cameras.json",
-            R"({"image_size": [64, 48], "camera": {"K": [[50, 0, 31.5], [0, 50, 23.5], [0, 0, 1]],
-                "R": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "t": [0, 0, 0], "dist": [0, 0, 0, 0]}})");
-  const auto frames = PlaneFrames();
-  for (int t = 0; t < kPlaneFrames; ++t) {
-    WriteText(dir / "s1" / "meshes" / (frames[t] + ".obj"), PlaneObj(speed * t));
-  }
-}
-
-fs::path MakePlaneTree(const std::string& name) {
-  const fs::path root = kWork / name;
-  fs::remove_all(root);
-  const fs::path gt = root / "gt";
-  const auto frames = PlaneFrames();
-  WriteText(gt / "benchmark.json", json({{"name", "plane"},
-                                         {"image_size", {64, 48}},
-                                         {"units", "mm"},
-                                         {"topology", "topology.json"},
-                                         {"sequences",
-                                          {{{"id", "s1"},
-                                            {"subject", "subj"},
-                                            {"segment", "seg"},
-                                            {"camera", "cam0"},
-                                            {"frames", frames}}}}})
-                                       .dump(1));
-  WriteText(gt / "topology.json", PlaneTopology());
-  WriteText(gt / "subj" / "KRT",
-            "cam0\n50 0 31.5\n0 50 23.5\n0 0 1\n0 0 0 0 0\n1 0 0 0\n0 1 0 0\n0 0 1 0\n\n");
-  for (int t = 0; t < kPlaneFrames; ++t) {
-    WriteText(gt / "subj" / "tracked_mesh" / "seg" / (frames[t] + ".obj"), PlaneObj(0.2 * t));
-  }
-  AddPlaneMethod(root / "pred", "double", "Double speed", 0.4);
-  AddPlaneMethod(root / "pred", "exact", "Exact", 0.2);
-  return root;
-}
-
-}  // namespace
+using namespace e2e;
 
 TEST_CASE("Plane tree: analytic SSME through the CLI, results and leaderboard schemas") {
   const fs::path root = MakePlaneTree("plane");
@@ -216,7 +79,7 @@ TEST_CASE("Plane tree: analytic SSME through the CLI, results and leaderboard sc
   for (const char* file : {"leaderboard.md", "leaderboard.tex", "report.html"}) {
     CHECK(fs::file_size(out / file) > 100);
   }
-  CHECK(ReadWholeFile((out / "report.html").string()).find("Double speed") != std::string::npos);
+  CHECK(ReadFileToString((out / "report.html").string()).find("Double speed") != std::string::npos);
 }
 
 // The colours of a map's PNG, BGR packed in an int, with their pixel counts (black excluded).
@@ -303,10 +166,10 @@ TEST_CASE("Error maps: --heatmap-max puts every map on one colour scale") {
 TEST_CASE("temporal_sigma on a sequence method: a second entry with a row of its own") {
   const fs::path root = MakePlaneTree("seq_sigma");
   const fs::path method = root / "pred" / "exact" / "method.json";
-  json spec = ReadJson(method);
-  REQUIRE(spec["category"] == "sequence");
-  spec["options"]["temporal_sigma"] = 1.5;
-  WriteText(method, spec.dump(1));
+  json definition = ReadJson(method);
+  REQUIRE(definition["category"] == "sequence");
+  definition["options"]["temporal_sigma"] = 1.5;
+  WriteText(method, definition.dump(1));
   const fs::path out = root / "out";
   const RunResult run =
       Run(fmt::format("--gt {} --pred {} --out {} --windows 3 --cd-every 0", (root / "gt").string(),
@@ -319,13 +182,13 @@ TEST_CASE("temporal_sigma on a sequence method: a second entry with a row of its
   // The plane moves at constant speed: a Gaussian filter of a linear motion is that motion,
   // except near the ends, so the smoothed exact prediction is still nearly exact.
   CHECK(smoothed["summary"]["face"]["ssme"].get<double>() < 0.05);
-  const std::string table = ReadWholeFile((out / "leaderboard.md").string());
+  const std::string table = ReadFileToString((out / "leaderboard.md").string());
   CHECK(table.find("| Exact |") != std::string::npos);
   CHECK(table.find("| Exact (smoothed) |") != std::string::npos);
   CHECK(table.find("| Double speed |") != std::string::npos);
 }
 
-TEST_CASE("Exit codes for bad input (SPEC 6)") {
+TEST_CASE("Exit codes for bad input (protocol 6)") {
   const fs::path root = MakePlaneTree("bad");
   const std::string gt = (root / "gt").string(), pred = (root / "pred").string();
   const std::string out = (root / "out").string();
@@ -389,6 +252,97 @@ TEST_CASE("Exit codes for bad input (SPEC 6)") {
   CHECK(Run(fmt::format("--gt {} --pred {} --out {}", gt, pred, out)).code == 3);
   // A results file that is not one.
   CHECK(Run(fmt::format("leaderboard {}/benchmark.json --out {}", gt, out)).code == 3);
+}
+
+TEST_CASE("Head pose: Multiface's head-relative meshes and transform files (protocol 5.5)") {
+  // The GT meshes of the plane tree stored head-relative, each with its <frame>_transform.txt;
+  // the "exact" prediction is the world-space GT.
+  const fs::path root = MakePlaneTree("head_pose");
+  const fs::path gt = root / "gt", mesh_dir = gt / "subj" / "tracked_mesh" / "seg";
+  const auto frames = PlaneFrames();
+  for (int t = 0; t < kPlaneFrames; ++t) {
+    WriteText(mesh_dir / (frames[t] + ".obj"), HeadRelativePlaneObj(0.2 * t, PlaneHeadPose(t)));
+    WriteText(mesh_dir / (frames[t] + "_transform.txt"), TransformText(PlaneHeadPose(t)));
+  }
+  fs::remove_all(root / "pred" / "double");
+  const std::string args =
+      fmt::format("--gt {} --pred {} --windows 3", gt.string(), (root / "pred").string());
+
+  // No option: applied, exact scores 0.
+  const RunResult applied = Run(args + " --out " + (root / "applied").string());
+  INFO(applied.err);
+  REQUIRE(applied.code == 0);
+  CHECK(applied.err.find("s1: 8 frames, head pose applied (8 <frame>_transform.txt files)") !=
+        std::string::npos);
+  const json exact = ReadJson(root / "applied" / "results" / "exact.json");
+  CHECK(exact["sequences"][0]["head_pose_applied"] == true);
+  CHECK(exact["summary"]["face"]["ssme"].get<double>() < 1e-3);
+  CHECK(exact["summary"]["face"]["coverage"].get<double>() == 1.0);
+  CHECK(exact["summary"]["face"]["cd"]["mean"].get<double>() < 1e-3);
+  // The transform files are inputs of the pair: a changed one invalidates its cache record.
+  const RunResult again = Run(args + " --out " + (root / "applied").string());
+  CHECK(again.err.find("0 pairs evaluated, 1 taken from the cache") != std::string::npos);
+  WriteText(mesh_dir / "000002_transform.txt", TransformText(PlaneHeadPose(2)) + "0 0 0 1\n");
+  const RunResult changed = Run(args + " --out " + (root / "applied").string());
+  CHECK(changed.err.find("1 pairs evaluated, 0 taken from the cache") != std::string::npos);
+
+  // apply_head_pose false: the run says so, and the head-relative GT is far from the prediction.
+  json benchmark = ReadJson(gt / "benchmark.json");
+  benchmark["options"] = {{"apply_head_pose", false}};
+  WriteText(gt / "benchmark.json", benchmark.dump(1));
+  const RunResult off = Run(args + " --out " + (root / "off").string());
+  INFO(off.err);
+  REQUIRE(off.code == 0);
+  CHECK(off.err.find("s1: 8 frames, head pose not applied (apply_head_pose is false; 8 "
+                     "<frame>_transform.txt files ignored)") != std::string::npos);
+  const json unapplied = ReadJson(root / "off" / "results" / "exact.json");
+  CHECK(unapplied["sequences"][0]["head_pose_applied"] == false);
+  CHECK(unapplied["summary"]["face"]["ssme"].get<double>() > 0.1);
+
+  // A frame without its transform file, no option: invalid input naming the frame.
+  benchmark.erase("options");
+  WriteText(gt / "benchmark.json", benchmark.dump(1));
+  fs::remove(mesh_dir / "000003_transform.txt");
+  const RunResult mixed = Run(args + " --quiet --out " + (root / "mixed").string());
+  CHECK(mixed.code == 3);
+  CHECK(mixed.err.find("benchmark.json: sequences[0] (\"s1\"): 1 of 8 frames have no head pose "
+                       "<frame>_transform.txt") != std::string::npos);
+  CHECK(mixed.err.find(": 000003;") != std::string::npos);
+  CHECK_FALSE(fs::exists(root / "mixed" / "results"));
+}
+
+TEST_CASE("Frame gaps: a warning in the plan and the results, an error with --strict") {
+  // Frame 000004 left out of the list: steps 1, 1, 1, 2, 1, 1.
+  const fs::path root = MakePlaneTree("gaps");
+  const fs::path gt = root / "gt";
+  json benchmark = ReadJson(gt / "benchmark.json");
+  benchmark["sequences"][0]["frames"] = {"000000", "000001", "000002", "000003",
+                                         "000005", "000006", "000007"};
+  WriteText(gt / "benchmark.json", benchmark.dump(1));
+  const std::string args = fmt::format("--gt {} --pred {} --windows 3 --cd-every 0", gt.string(),
+                                       (root / "pred").string());
+  const RunResult run = Run(args + " --out " + (root / "out").string());
+  INFO(run.err);
+  REQUIRE(run.code == 0);
+  const std::string warning = "frame gap: 000003 -> 000005 is a step of 2, the usual step is 1";
+  CHECK(run.err.find("s1: 7 frames, head pose not applied (no <frame>_transform.txt files)\n"
+                     "      warning: " +
+                     warning + "\n") != std::string::npos);
+  const json result = ReadJson(root / "out" / "results" / "exact.json");
+  const json& seq = result["sequences"][0];
+  CHECK(seq["frame_step"] == 1);
+  CHECK(seq["frame_gaps"] == json::array({{{"from", "000003"}, {"to", "000005"}, {"step", 2}}}));
+  CHECK(seq["warnings"] == json::array({warning}));
+  CHECK(seq["head_pose_applied"] == false);
+  // h counts listed frames: the exact prediction is still exact.
+  CHECK(result["summary"]["face"]["ssme"].get<double>() < 1e-6);
+
+  const RunResult strict = Run(args + " --strict --quiet --out " + (root / "strict").string());
+  CHECK(strict.code == 3);
+  CHECK(strict.err.find("--strict: frame gaps (protocol 5.6): sequence \"s1\" (frames of " +
+                        (gt / "benchmark.json").string() +
+                        ": sequences[0].frames): 1 gap where the usual step is 1: 000003 -> "
+                        "000005 (step 2)") != std::string::npos);
 }
 
 namespace {
@@ -455,14 +409,14 @@ TEST_CASE("Synthetic tiny subset: schemas and numbers equal to the library's") {
     if (item.is_regular_file() && item.path().extension() == ".json" &&
         item.path().parent_path().filename() != "cache" &&
         item.path().parent_path().parent_path().filename() != "cache") {
-      CHECK(ReadWholeFile(item.path().string()).find("NaN") == std::string::npos);
+      CHECK(ReadFileToString(item.path().string()).find("NaN") == std::string::npos);
     }
   }
 
   // Recompute one method with the library and compare.
   const std::vector<MethodEntry> method = LoadMethod((kTinyPred / "flowface_like").string());
   const MethodEntry& entry = method.front();
-  const json result = ReadJson(out / "results" / (entry.id + ".json"));
+  const json result = ReadJson(out / "results" / (entry.method.id + ".json"));
   std::vector<double> sum_h(5, 0.0);
   std::vector<int> count_h(5, 0);
   for (size_t s = 0; s < gt.sequences.size(); ++s) {
@@ -470,8 +424,8 @@ TEST_CASE("Synthetic tiny subset: schemas and numbers equal to the library's") {
     SsmeInput input;
     input.gt = gt.sequences[s].source.get();
     input.pred = prediction.source.get();
-    input.width = gt.spec.width;
-    input.height = gt.spec.height;
+    input.width = gt.definition.width;
+    input.height = gt.definition.height;
     input.gt_vertex_regions = gt.topology.VertexRegionMasks();
     for (const std::string& name : gt.topology.region_names) {
       input.regions.push_back({name, entry.topology.HasRegion(name)});
@@ -485,7 +439,7 @@ TEST_CASE("Synthetic tiny subset: schemas and numbers equal to the library's") {
     const json& regions = result["sequences"][s]["regions"];
     for (size_t r = 0; r < gt.topology.region_names.size(); ++r) {
       const std::string& name = gt.topology.region_names[r];
-      INFO(gt.sequences[s].spec.id << " " << name);
+      INFO(gt.sequences[s].definition.id << " " << name);
       const json& region = regions[name];
       if (ssme.regions[r].ssme) {
         CHECK(region["ssme"].get<double>() == *ssme.regions[r].ssme);
@@ -510,7 +464,7 @@ TEST_CASE("Synthetic tiny subset: schemas and numbers equal to the library's") {
       }
     }
   }
-  // SPEC 4, computed here independently: mean over sequences per h, then over h.
+  // protocol 4, computed here independently: mean over sequences per h, then over h.
   double bar = 0;
   int windows = 0;
   for (int h = 0; h < 5; ++h) {
@@ -602,6 +556,209 @@ TEST_CASE("Resume after an interrupted run gives identical outputs") {
   for (const char* name :
        {"leaderboard.json", "leaderboard.md", "leaderboard.tex", "report.html"}) {
     INFO(name);
-    CHECK(ReadWholeFile((rebuilt / name).string()) == ReadWholeFile((single / name).string()));
+    CHECK(ReadFileToString((rebuilt / name).string()) ==
+          ReadFileToString((single / name).string()));
   }
+}
+
+TEST_CASE("prepare: a Multiface-shaped tree becomes a benchmark that evaluates") {
+  const fs::path root = kWork / "multiface";
+  fs::remove_all(root);
+  const std::string subject =
+      synthetic::GenerateMultifaceTree(synthetic::MultifaceTreeConfigForSize("tiny"), root.string())
+          .at(0);
+  const std::string prepare = "prepare " + root.string();
+  // Usage errors (exit 2) and bad roots (exit 3), before anything is written.
+  CHECK(Run(prepare).code == 2);  // no --topology
+  CHECK(Run(prepare + " --topology synthetic_gt --cameras-per-segment 0").code == 2);
+  CHECK(Run(prepare + " --topology synthetic_gt --sequences x.txt --cameras-per-segment 2").code ==
+        2);
+  CHECK(Run(prepare + " --topology synthetic_gt --out " + (kWork / "elsewhere").string()).code ==
+        2);
+  CHECK(Run(prepare + " --topology no_such_topology").code == 2);
+  const std::string krt = (root / subject / "KRT").string();
+  const RunResult not_folder = Run("prepare " + krt + " --topology synthetic_gt");
+  CHECK(not_folder.code == 3);
+  CHECK(not_folder.err ==
+        "ssme_eval: invalid input: " + krt + ": not a folder (expected a Multiface download)\n");
+  const RunResult dry = Run(prepare + " --topology synthetic_gt --dry-run");
+  CHECK(dry.code == 0);
+  CHECK(dry.err.find("dry run") != std::string::npos);
+  CHECK_FALSE(fs::exists(root / "benchmark.json"));
+
+  const RunResult prepared =
+      Run(prepare + " --topology synthetic_gt --cameras-per-segment 2 --name multiface-tiny");
+  INFO(prepared.err);
+  REQUIRE(prepared.code == 0);
+  CHECK(prepared.err.find("E001_jaw_open: 12 frames, 5 cameras with every image; sequences: "
+                          "400002 400009") != std::string::npos);
+  CHECK(prepared.err.find("wrote " + (root / "benchmark.json").string() + " (4 sequences)") !=
+        std::string::npos);
+  const std::string written = ReadFileToString((root / "benchmark.json").string());
+  // An existing benchmark.json is replaced only with --force (and the same plan, same bytes).
+  CHECK(Run(prepare + " --topology synthetic_gt --cameras-per-segment 2").code == 2);
+  CHECK(Run(prepare +
+            " --topology synthetic_gt --cameras-per-segment 2 --name multiface-tiny "
+            "--force --quiet --out " +
+            root.string())
+            .code == 0);
+  CHECK(ReadFileToString((root / "benchmark.json").string()) == written);
+  const json benchmark = json::parse(written);
+  CHECK(benchmark["name"] == "multiface-tiny");
+  CHECK_FALSE(benchmark.contains("options"));
+
+  // The GT itself, posed by its transform files (world frame), as a perspective prediction.
+  const fs::path pred = root.parent_path() / "multiface_pred" / "gt_posed";
+  fs::remove_all(pred.parent_path());
+  WriteText(pred / "method.json", json({{"name", "GT posed"},
+                                        {"adapter", "perspective"},
+                                        {"topology", "synthetic_gt"},
+                                        {"category", "sequence"}})
+                                      .dump(1));
+  const std::vector<KrtCamera> cameras = ReadKrt(krt);
+  for (const json& sequence : benchmark["sequences"]) {
+    const fs::path dir = pred / sequence["id"].get<std::string>();
+    const fs::path meshes =
+        root / subject / "tracked_mesh" / sequence["segment"].get<std::string>();
+    for (const json& frame : sequence["frames"]) {
+      const std::string name = frame.get<std::string>();
+      TriangleMesh mesh = ReadMesh((meshes / (name + ".obj")).string());
+      const Rigid3d pose = ReadHeadPose((meshes / (name + "_transform.txt")).string());
+      for (Eigen::Vector3f& v : mesh.vertices) v = (pose * v.cast<double>()).cast<float>();
+      fs::create_directories(dir / "meshes");
+      WriteObj((dir / "meshes" / (name + ".obj")).string(), mesh);
+    }
+    const auto camera = std::find_if(cameras.begin(), cameras.end(), [&](const KrtCamera& c) {
+      return c.name == sequence["camera"].get<std::string>();
+    });
+    REQUIRE(camera != cameras.end());
+    const PinholeCamera& c = camera->camera;
+    json rotation = json::array();
+    for (int r = 0; r < 3; ++r) {
+      rotation.push_back({c.cam_from_world.rotation(r, 0), c.cam_from_world.rotation(r, 1),
+                          c.cam_from_world.rotation(r, 2)});
+    }
+    const Eigen::Vector3d& t = c.cam_from_world.translation;
+    WriteText(dir / "cameras.json",
+              json({{"image_size", benchmark["image_size"]},
+                    {"camera",
+                     {{"K", {{c.fx, 0, c.cx}, {0, c.fy, c.cy}, {0, 0, 1}}},
+                      {"R", rotation},
+                      {"t", {t.x(), t.y(), t.z()}},
+                      {"dist",
+                       {c.distortion.coeffs[0], c.distortion.coeffs[1], c.distortion.coeffs[2],
+                        c.distortion.coeffs[3], c.distortion.coeffs[4]}}}}})
+                  .dump(1));
+  }
+  const fs::path out = kWork / "multiface_out";
+  fs::remove_all(out);
+  const RunResult evaluated =
+      Run(fmt::format("--gt {} --pred {} --out {} --windows 3 --cd-every 0", root.string(),
+                      pred.parent_path().string(), out.string()));
+  INFO(evaluated.err);
+  REQUIRE(evaluated.code == 0);
+  const json result = ReadJson(out / "results" / "gt_posed.json");
+  CHECK(result["benchmark"] == "multiface-tiny");
+  REQUIRE(result["sequences"].size() == 4);
+  CHECK(result["sequences"][0]["id"] == subject + "--E001_jaw_open--400002");
+  CHECK(result["summary"]["face"]["ssme"].is_number());
+
+  // The tree is consistent: with its transform files applied (protocol 5.5, explicit here), the
+  // posed GT is exact.
+  json posed = benchmark;
+  posed["options"] = {{"apply_head_pose", true}};
+  WriteText(root / "benchmark.json", posed.dump(1));
+  const fs::path exact = kWork / "multiface_exact";
+  fs::remove_all(exact);
+  REQUIRE(Run(fmt::format("--gt {} --pred {} --out {} --windows 3 --cd-every 0 --quiet",
+                          root.string(), pred.parent_path().string(), exact.string()))
+              .code == 0);
+  const json exact_face = ReadJson(exact / "results" / "gt_posed.json")["summary"]["face"];
+  CHECK(exact_face["ssme"].get<double>() == Approx(0).margin(1e-6));
+  CHECK(exact_face["coverage"].get<double>() == 1.0);
+}
+
+TEST_CASE("Statistics: --ci adds intervals to the tables only; compare pairs two results") {
+  const fs::path& single = SingleRun();
+  // --ci with another thread count: the same files except the tables, which gain the intervals.
+  const fs::path ci = kWork / "tiny_ci";
+  fs::remove_all(ci);
+  const RunResult run =
+      Run(fmt::format("--gt {} --pred {} --out {} {} --ci --threads 1 --quiet", kTinyGt.string(),
+                      kTinyPred.string(), ci.string(), kTinyArgs));
+  INFO(run.err);
+  REQUIRE(run.code == 0);
+  const auto with_ci = Outputs(ci), without = Outputs(single);
+  REQUIRE(with_ci.size() == without.size());
+  for (const auto& [name, bytes] : without) {
+    INFO(name);
+    if (name == "leaderboard.md" || name == "leaderboard.tex") {
+      CHECK(with_ci.at(name) != bytes);
+      CHECK(with_ci.at(name).find("bootstrap percentile interval") != std::string::npos);
+    } else {
+      CHECK(with_ci.at(name) == bytes);
+    }
+  }
+  // The results carry the statistics of protocol 8; each sequence its segment and view.
+  const json result = ReadJson(single / "results" / "flowface_like.json");
+  CHECK(result["statistics"]["seed"] == 1397968197);
+  CHECK(result["summary"]["face"]["ssme_ci"].is_array());
+  CHECK(result["summary"]["face"]["ssme_spread"]["sequences"] == 2);
+  for (const json& sequence : result["sequences"]) {
+    CHECK_FALSE(sequence["segment"].get<std::string>().empty());
+    CHECK(sequence["view"]["yaw"].is_number());
+  }
+  CHECK(result["breakdowns"]["segment"].size() >= 1);
+  // The leaderboard subcommand with --ci writes the same tables as the run with --ci.
+  const fs::path rebuilt = kWork / "tiny_ci_rebuilt";
+  fs::remove_all(rebuilt);
+  std::string files;
+  for (const auto& item : fs::directory_iterator(single / "results")) {
+    files += fmt::format(" {}", item.path().string());
+  }
+  REQUIRE(Run(fmt::format("leaderboard{} --ci --out {} --quiet", files, rebuilt.string())).code ==
+          0);
+  CHECK(ReadFileToString((rebuilt / "leaderboard.md").string()) == with_ci.at("leaderboard.md"));
+  CHECK(ReadFileToString((rebuilt / "leaderboard.tex").string()) == with_ci.at("leaderboard.tex"));
+
+  // compare: a table on stdout, the JSON with --out; the same bytes every time.
+  const std::string a = (single / "results" / "flowface_like.json").string();
+  const std::string b = (single / "results" / "deca_like.json").string();
+  const fs::path comparison = kWork / "comparison.json";
+  const RunResult compare = Run(fmt::format("compare {} {} --out {}", a, b, comparison.string()));
+  INFO(compare.err);
+  REQUIRE(compare.code == 0);
+  // deca_like's face SSME is nulled (coverage) on one of the two sequences: one SSME pair, whose
+  // two sign patterns both reach |T| (p = 1), and two CD pairs (4 patterns).
+  CHECK(compare.out.find("| face | SSME (px) | 1 |") != std::string::npos);
+  CHECK(compare.out.find("| 1 (2/2, exact) | no |") != std::string::npos);
+  CHECK(compare.out.find("| face | CD (mm) | 2 |") != std::string::npos);
+  CHECK(compare.out.find("smallest possible p is 2/2^2") != std::string::npos);
+  const json cmp = ReadJson(comparison);
+  CHECK(cmp["schema"] == "ssme-comparison/1");
+  CHECK(cmp["sequences"]["common"] == 2);
+  CHECK(cmp["regions"]["face"]["ssme"]["pairs"] == 1);
+  CHECK(cmp["regions"]["face"]["ssme"]["ci"].is_null());
+  CHECK(cmp["regions"]["face"]["cd"]["pairs"] == 2);
+  CHECK(cmp["regions"]["face"]["cd"]["p_total"] == 4);
+  const std::string first = ReadFileToString(comparison.string());
+  REQUIRE(Run(fmt::format("compare {} {} --out {}", a, b, comparison.string())).code == 0);
+  CHECK(ReadFileToString(comparison.string()) == first);
+  // An entry against itself: difference 0, p = 1.
+  const RunResult same = Run(fmt::format("compare {} {} --out {}", a, a, comparison.string()));
+  REQUIRE(same.code == 0);
+  CHECK(ReadJson(comparison)["regions"]["face"]["ssme"]["mean_difference"] == 0.0);
+  CHECK(ReadJson(comparison)["regions"]["face"]["ssme"]["p"] == 1.0);
+  // Errors: one file (usage), a missing file and results of other options (input).
+  CHECK(Run(fmt::format("compare {}", a)).code == 2);
+  CHECK(Run(fmt::format("compare {} {}", a, (kWork / "none.json").string())).code == 3);
+  const fs::path other = kWork / "tiny_other_windows";
+  fs::remove_all(other);
+  REQUIRE(Run(fmt::format("--gt {} --pred {} --out {} --windows 4 --cd-every 0 --quiet",
+                          kTinyGt.string(), kTinyPred.string(), other.string()))
+              .code == 0);
+  const RunResult incomparable =
+      Run(fmt::format("compare {} {}", a, (other / "results" / "deca_like.json").string()));
+  CHECK(incomparable.code == 3);
+  CHECK(incomparable.err.find("not comparable") != std::string::npos);
 }

@@ -1,5 +1,5 @@
-// libFuzzer target: the JSON files of SPEC 5 read from disk (ReadJsonFile + the schema checks of
-// benchmark.json, method.json, cameras.json and topology descriptors). The first byte picks the
+// libFuzzer target: the JSON files of protocol 5 read from disk (ReadJsonFile + the schema checks
+// of benchmark.json, method.json, cameras.json and topology descriptors). The first byte picks the
 // reader; the rest is the file. Each reader must return or throw InputError.
 #include <cstddef>
 #include <cstdint>
@@ -28,7 +28,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         ssme::ReadTopologyJson(path);
         break;
       default:
-        ssme::ReadJsonFile(path);
+        ssme::ReadJsonFile(path, ssme::kMaxCameraJsonBytes);
         break;
     }
   } catch (const ssme::InputError&) {

@@ -23,20 +23,20 @@ const char* kBenchmark = R"({
 
 TEST_CASE("ReadBenchmarkJson reads a valid file", "[json]") {
   TempDir dir;
-  const BenchmarkSpec spec = ReadBenchmarkJson(dir.Write("benchmark.json", kBenchmark));
-  CHECK(spec.name == "multiface-mini");
-  CHECK(spec.width == 2048);
-  CHECK(spec.height == 1334);
-  CHECK(spec.units == "mm");
-  CHECK(spec.topology == "topology.json");
-  REQUIRE(spec.sequences.size() == 2);
-  CHECK(spec.sequences[0].id == "6795937_E001");
-  CHECK(spec.sequences[0].subject == "m--20180227--0000--6795937--GHS");
-  CHECK(spec.sequences[0].segment == "E001_Neutral_Eyes_Open");
-  CHECK(spec.sequences[0].camera == "400002");
-  CHECK(spec.sequences[0].frames == std::vector<std::string>{"000102", "000105"});
-  CHECK(spec.sequences[1].frames.empty());
-  CHECK(spec.options["apply_head_pose"] == true);
+  const BenchmarkSpec definition = ReadBenchmarkJson(dir.Write("benchmark.json", kBenchmark));
+  CHECK(definition.name == "multiface-mini");
+  CHECK(definition.width == 2048);
+  CHECK(definition.height == 1334);
+  CHECK(definition.units == "mm");
+  CHECK(definition.topology == "topology.json");
+  REQUIRE(definition.sequences.size() == 2);
+  CHECK(definition.sequences[0].id == "6795937_E001");
+  CHECK(definition.sequences[0].subject == "m--20180227--0000--6795937--GHS");
+  CHECK(definition.sequences[0].segment == "E001_Neutral_Eyes_Open");
+  CHECK(definition.sequences[0].camera == "400002");
+  CHECK(definition.sequences[0].frames == std::vector<std::string>{"000102", "000105"});
+  CHECK(definition.sequences[1].frames.empty());
+  CHECK(definition.options["apply_head_pose"] == true);
 }
 
 // kBenchmark with one substring replaced.
@@ -98,6 +98,16 @@ TEST_CASE("ReadBenchmarkJson schema errors name the file and the JSON path", "[j
         "sequences[0].frames[0]: expected a string");
   check(Edit(kBenchmark, R"({"apply_head_pose": true})", "[]"),
         "options: expected an object, got array");
+  // protocol 5.3: "mm" is the only unit.
+  check(Edit(kBenchmark, R"("units": "mm")", R"("units": "cm")"),
+        "units: \"cm\" is not accepted: the only unit is \"mm\"");
+  check(Edit(kBenchmark, R"("units": "mm")", R"("units": "")"),
+        "units: \"\" is not accepted: the only unit is \"mm\"");
+  check(Edit(kBenchmark, R"("units": "mm")", R"("units": 1)"),
+        "units: expected a string, got integer");
+  // Without "units": millimetres.
+  CHECK(ReadBenchmarkJson(dir.Write("no_units.json", Edit(kBenchmark, R"("units": "mm",)", "")))
+            .units == "mm");
   check(R"({"name": "x", "image_size": [1, 1], "topology": "t", "sequences": []})",
         "sequences: no sequences");
   check(R"({"name": "x", "image_size": [1, 1], "topology": "t", "sequences": [3]})",
@@ -109,13 +119,16 @@ TEST_CASE("ReadJsonFile reports syntax errors with line and column", "[json]") {
   TempDir dir;
   const std::string f =
       dir.Write("bad.json", "{\n  \"name\": \"x\",\n  \"image_size\": [1, 2,]\n}\n");
-  CHECK_INPUT_ERROR(ReadJsonFile(f), f + ":3:23: invalid JSON: syntax error");
+  CHECK_INPUT_ERROR(ReadJsonFile(f, kMaxCameraJsonBytes), f + ":3:23: invalid JSON: syntax error");
   const std::string e = dir.Write("empty.json", "");
-  CHECK_INPUT_ERROR(ReadJsonFile(e), e + ":1:1: invalid JSON");
+  CHECK_INPUT_ERROR(ReadJsonFile(e, kMaxCameraJsonBytes), e + ":1:1: invalid JSON");
   const std::string u = dir.Write("utf8.json", "{\"name\": \"\xff\"}");
-  CHECK_INPUT_ERROR(ReadJsonFile(u), u + ":1:");
-  CHECK_INPUT_ERROR(ReadJsonFile(dir.File("none.json")), "none.json: no such file");
-  CHECK(ReadJsonFile(dir.Write("ok.json", "{\"b\": 1, \"a\": 2}")).begin().key() == "b");
+  CHECK_INPUT_ERROR(ReadJsonFile(u, kMaxCameraJsonBytes), u + ":1:");
+  CHECK_INPUT_ERROR(ReadJsonFile(dir.File("none.json"), kMaxCameraJsonBytes),
+                    "none.json: no such file");
+  CHECK(ReadJsonFile(dir.Write("ok.json", "{\"b\": 1, \"a\": 2}"), kMaxCameraJsonBytes)
+            .begin()
+            .key() == "b");
 }
 
 TEST_CASE("ReadMethodJson", "[json]") {
@@ -149,6 +162,12 @@ TEST_CASE("ReadMethodJson", "[json]") {
   CHECK(UnsafeDisplayNameReason("/etc") == "it starts with a path separator");
   CHECK(UnsafeDisplayNameReason("DECA / coarse").empty());
   CHECK(UnsafeDisplayNameReason("a\x01b") == "it contains a control character");
+  CHECK(UnsafeDisplayNameReason("") == "it is empty");
+  CHECK(UnsafeDisplayNameReason(".") == "it contains a '.' path component");
+  CHECK(UnsafeDisplayNameReason("x/./y") == "it contains a '.' path component");
+  CHECK(UnsafeDisplayNameReason("a\\b") == "it contains a backslash");
+  CHECK(UnsafeDisplayNameReason(".hidden").empty());
+  CHECK(UnsafeDisplayNameReason(std::string(129, 'a')) == "it is 129 bytes long, more than 128");
   dir.Write("method.json", R"({"name": "a", "topology": "t", "category": "sequence"})");
   CHECK_INPUT_ERROR(ReadMethodJson(f), f + ": adapter: missing");
 }

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <random>
 
+#include "io/file_io.h"
 #include "io/mesh_io.h"
 #include "tests/io/io_test_util.h"
 

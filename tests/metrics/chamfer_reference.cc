@@ -1,12 +1,12 @@
-// The CD protocol (metrics/chamfer.h) against a brute-force evaluation of SPEC 3 written from its
-// text: the closest point of every GT vertex on every predicted triangle in double precision
+// The CD protocol (metrics/chamfer.h) against a brute-force evaluation of protocol 3 written from
+// its text: the closest point of every GT vertex on every predicted triangle in double precision
 // (Ericson's region test, "Real-Time Collision Detection" 5.1.5), the keypoint similarity and the
-// ICP re-estimations with Eigen::umeyama (a proper rotation, checked), the ICP loop as SPEC 3.3
+// ICP re-estimations with Eigen::umeyama (a proper rotation, checked), the ICP loop as protocol 3.3
 // words it (closest points on the transformed predicted surface for each GT vertex of the
 // alignment set, re-estimate, compose; stop when the mean squared distance decreased by less than
 // 1e-4 of its previous value or rose, or after 200 re-estimations; the last transform is the
 // result), and per region the mean, median and population std pooled over the GT vertices of all
-// evaluated frames (SPEC 3.4). The scenes: a face-like height field (nose, eye sockets, a mouth
+// evaluated frames (protocol 3.4). The scenes: a face-like height field (nose, eye sockets, a mouth
 // that opens over the sequence) against a prediction on a coarser grid with the other cell
 // diagonal, a non-rigid deformation and its own similarity frame; keypoints on both sides as
 // vertices and as triangles with barycentric weights, the predicted ones a few millimetres off so
@@ -40,10 +40,10 @@ using Vec = Eigen::Vector3d;
 constexpr int kFrames = 7;
 constexpr int kFrameStep = 2;           // frames 0, 2, 4, 6 are evaluated
 constexpr int kMissing[] = {2, 3};      // predicted frames left out; only 2 is an evaluated slot
-constexpr int kMaxReestimations = 200;  // SPEC 3.3
+constexpr int kMaxReestimations = 200;  // protocol 3.3
 constexpr double kRelativeDecrease = 1e-4;
 
-// ---- The reference: SPEC 3 by hand. ----
+// ---- The reference: protocol 3 by hand. ----
 
 // The closest point of p on triangle abc (Ericson, RTCD 5.1.5: the Voronoi regions of the
 // vertices, then of the edges, else the face).
@@ -69,7 +69,7 @@ Vec ClosestOnTriangle(const Vec& p, const Vec& a, const Vec& b, const Vec& c) {
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
-// Deliberate departures from SPEC 3, to show that the comparison notices them.
+// Deliberate departures from protocol 3, to show that the comparison notices them.
 enum class Mutation {
   kNone,
   kPointToVertex,  // the nearest predicted vertex instead of the nearest surface point (3.3, 3.4)
@@ -121,7 +121,7 @@ void Expect(bool ok, const char* what) {
   if (!ok) FAIL("reference precondition: " << what);
 }
 
-// The least-squares similarity (or rigid transform) dst ≈ T(src) (Umeyama, SPEC 3.2): a proper
+// The least-squares similarity (or rigid transform) dst ≈ T(src) (Umeyama, protocol 3.2): a proper
 // rotation, and the points must span at least a plane.
 Sim Fit(const std::vector<Vec>& src, const std::vector<Vec>& dst, bool with_scale) {
   Expect(src.size() == dst.size() && src.size() >= 3, "at least 3 pairs");
@@ -186,7 +186,7 @@ struct RefStats {
 struct RefOutput {
   std::vector<RefFrame> frames;
   std::vector<int> skipped;
-  std::vector<std::optional<RefStats>> regions;  // per reported region; null as SPEC 3.4 says
+  std::vector<std::optional<RefStats>> regions;  // per reported region; null as protocol 3.4 says
 };
 
 RefOutput Reference(const Scene& scene, CdAlignment mode, const std::string& alignment_region,
@@ -204,7 +204,7 @@ RefOutput Reference(const Scene& scene, CdAlignment mode, const std::string& ali
   RefOutput out;
   std::vector<std::vector<double>> pooled(reported.size());
   for (int t = 0; t < kFrames; t += kFrameStep) {
-    if (!scene.pred[t]) {  // missing predicted frames are skipped (SPEC 3.3)
+    if (!scene.pred[t]) {  // missing predicted frames are skipped (protocol 3.3)
       out.skipped.push_back(t);
       continue;
     }
@@ -214,7 +214,8 @@ RefOutput Reference(const Scene& scene, CdAlignment mode, const std::string& ali
     RefFrame f;
     f.frame = t;
     f.alignment_size = align->size();
-    // SPEC 3.2: the keypoint similarity (rigid mode: no scale here either); mode none: identity.
+    // protocol 3.2: the keypoint similarity (rigid mode: no scale here either); mode none:
+    // identity.
     Sim T;
     if (mode != CdAlignment::kNone) {
       std::vector<Vec> pk, gk;
@@ -225,7 +226,7 @@ RefOutput Reference(const Scene& scene, CdAlignment mode, const std::string& ali
       T = Fit(pk, gk, with_scale);
     }
     f.keypoint_fit = T;
-    // msd over the alignment set with the closest points on T(P) (SPEC 3.3).
+    // msd over the alignment set with the closest points on T(P) (protocol 3.3).
     auto msd_at = [&](const Sim& transform, std::vector<Vec>* closest) {
       std::vector<Vec> moved;
       for (const Vec& x : p) moved.push_back(transform(x));
@@ -254,9 +255,9 @@ RefOutput Reference(const Scene& scene, CdAlignment mode, const std::string& ali
         }
       }
     }
-    f.result = T;  // the last transform (SPEC 3.3)
+    f.result = T;  // the last transform (protocol 3.3)
     f.msd = msd;
-    // SPEC 3.4: the distance of each GT vertex to the aligned predicted surface.
+    // protocol 3.4: the distance of each GT vertex to the aligned predicted surface.
     std::vector<Vec> moved;
     for (const Vec& x : p) moved.push_back(T(x));
     for (size_t r = 0; r < reported.size(); ++r) {
@@ -355,7 +356,7 @@ Vec Face(const Eigen::Vector2d& uv, double open) {
   return {70 * x, 85 * y, 45 * (1 - 0.45 * x * x - 0.3 * y * y) + nose + eyes + mouth};
 }
 
-// Keypoint parameters in NoW order (SPEC 3.1; the subject's right is -x).
+// Keypoint parameters in NoW order (protocol 3.1; the subject's right is -x).
 const Eigen::Vector2d kKeypointUv[7] = {{-0.52, 0.32}, {-0.2, 0.32},  {0.2, 0.32}, {0.52, 0.32},
                                         {0, -0.2},     {-0.28, -0.5}, {0.28, -0.5}};
 
@@ -466,7 +467,7 @@ CdSequenceResult RunLibrary(const Scene& s, CdAlignment mode,
   options.alignment = mode;
   options.frame_step = kFrameStep;
   options.alignment_set = "region:face";
-  options.max_iterations = max_iterations;  // default 200 (SPEC 3.3)
+  options.max_iterations = max_iterations;  // default 200 (protocol 3.3)
   return ComputeCdSequence(input, options);
 }
 
@@ -493,7 +494,8 @@ std::pair<CdSequenceResult, RefOutput> Compare(const Scene& scene, CdAlignment m
     CHECK(g.frame == w.frame);
     CHECK(g.alignment_size == w.alignment_size);
     CHECK(g.iterations == w.iterations);
-    // SPEC has no convergence flag for mode none (no ICP): the library's value is its own.
+    // Protocol 3.3 defines no convergence flag for mode none (no ICP): the library's value is its
+    // own.
     if (mode != CdAlignment::kNone) CHECK(g.converged == w.converged);
     const Sim& T = w.result;
     CHECK(g.gt_from_pred.scale == Approx(T.s).epsilon(1e-9));
@@ -516,13 +518,13 @@ std::pair<CdSequenceResult, RefOutput> Compare(const Scene& scene, CdAlignment m
     CHECK(gs.median == Approx(ws.median).epsilon(1e-6).margin(1e-9));
     CHECK(gs.std == Approx(ws.std).epsilon(1e-6).margin(1e-9));
   }
-  // SPEC 3.4's nulls: "ears" is not declared by the prediction, "cheeks" not by the GT.
+  // protocol 3.4's nulls: "ears" is not declared by the prediction, "cheeks" not by the GT.
   CHECK_FALSE(got.regions[3].cd.has_value());
   CHECK_FALSE(got.regions[4].cd.has_value());
   return {got, want};
 }
 
-TEST_CASE("CD equals a brute-force evaluation of SPEC 3: similarity alignment", "[cd]") {
+TEST_CASE("CD equals a brute-force evaluation of protocol 3: similarity alignment", "[cd]") {
   const Scene scene = MakeScene(1.2, 18, Vec(15, -30, 400));
   const auto [got, want] = Compare(scene, CdAlignment::kSimilarity);
   for (size_t i = 0; i < want.frames.size(); ++i) {
@@ -559,9 +561,10 @@ TEST_CASE("CD equals a brute-force evaluation of SPEC 3: similarity alignment", 
   }
 }
 
-TEST_CASE("CD equals a brute-force evaluation of SPEC 3: the re-estimation cap", "[cd]") {
-  // SPEC 3.3's cap with a lower limit (CdOptions::max_iterations; every frame of this scene needs
-  // more than 100): the transform of the last allowed re-estimation is the result, unconverged.
+TEST_CASE("CD equals a brute-force evaluation of protocol 3: the re-estimation cap", "[cd]") {
+  // protocol 3.3's cap with a lower limit (CdOptions::max_iterations; every frame of this scene
+  // needs more than 100): the transform of the last allowed re-estimation is the result,
+  // unconverged.
   const Scene scene = MakeScene(1.2, 18, Vec(15, -30, 400));
   const auto [got, want] = Compare(scene, CdAlignment::kSimilarity, 40);
   for (size_t i = 0; i < got.frames.size(); ++i) {
@@ -571,7 +574,7 @@ TEST_CASE("CD equals a brute-force evaluation of SPEC 3: the re-estimation cap",
   }
 }
 
-TEST_CASE("CD equals a brute-force evaluation of SPEC 3: rigid alignment", "[cd]") {
+TEST_CASE("CD equals a brute-force evaluation of protocol 3: rigid alignment", "[cd]") {
   // A prediction in the GT's units up to 12% (scale 1 + 0.02 t): what rigid mode is for.
   const Scene scene = MakeScene(1.0, 14, Vec(-20, 10, 300));
   const auto [got, want] = Compare(scene, CdAlignment::kRigid);
@@ -582,7 +585,7 @@ TEST_CASE("CD equals a brute-force evaluation of SPEC 3: rigid alignment", "[cd]
   }
 }
 
-TEST_CASE("CD equals a brute-force evaluation of SPEC 3: no alignment", "[cd]") {
+TEST_CASE("CD equals a brute-force evaluation of protocol 3: no alignment", "[cd]") {
   const Scene scene = MakeScene(1.0, 0, Vec(0.5, -0.3, 0.8));
   const auto [got, want] = Compare(scene, CdAlignment::kNone);
   for (const CdFrameResult& f : got.frames) {

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "core/error.h"
+#include "io/error_export.h"
 #include "metrics/closest_point.h"
 
 namespace ssme {

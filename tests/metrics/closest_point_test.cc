@@ -182,6 +182,38 @@ TEST_CASE("mesh closest point equals brute force, with and without hints, in par
   CHECK(index.Query({0, 0, 900}).distance == Approx(850.0).epsilon(1e-12));
 }
 
+TEST_CASE("a far-away vertex changes no answer near the surface (plain and cached queries)") {
+  // A broken prediction: one vertex of a sphere 1e6 to 1e30 units away. The search radii must
+  // stay local (protocol 3.6), and the answers must still be the exact closest points.
+  for (const double far : {1e6, 1e15, 1e30}) {
+    std::vector<V> v;
+    std::vector<Triangle> t;
+    Sphere(50, 16, 24, &v, &t);
+    v.back() = V(far, 0.5 * far, -far);
+    const ClosestPointIndex index(v, t);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-1, 1);
+    std::vector<ClosestPointIndex::NearCache> caches(60);
+    for (int pass = 0; pass < 3; ++pass) {  // the second and third pass hit the caches
+      std::mt19937 drift(3);
+      for (size_t i = 0; i < caches.size(); ++i) {
+        const V q = 52 * V(u(rng), u(rng), u(rng)).normalized() +
+                    V(u(drift), u(drift), u(drift)) * (0.01 * pass);
+        const ClosestPoint expected = BruteForce(v, t, q);
+        const ClosestPoint plain = index.Query(q);
+        const ClosestPoint near = index.QueryNear(q, &caches[i]);
+        INFO("far " << far << ", pass " << pass << ", query " << i);
+        CHECK(plain.distance == Approx(expected.distance).epsilon(1e-9).margin(1e-9));
+        CHECK(near.distance == plain.distance);
+        CHECK(near.triangle == plain.triangle);
+        // The cache ball stays the size of the surface, not of the far vertex.
+        CHECK(caches[i].radius < 10);
+      }
+      rng.seed(11);
+    }
+  }
+}
+
 // Bitwise equality of two answers (same triangle, same point, weights and distance).
 void CheckSameAnswer(const ClosestPoint& got, const ClosestPoint& expected) {
   CHECK(got.triangle == expected.triangle);

@@ -1,7 +1,7 @@
 #pragma once
 
-// Test helper shared by the brute-force SPEC references (ssme_reference.cc, chamfer_reference.cc),
-// which keep their distance from the library's own test fixtures.
+// Test helper shared by the brute-force protocol references (ssme_reference.cc,
+// chamfer_reference.cc), which keep their distance from the library's own test fixtures.
 
 #include <cstdint>
 #include <vector>

@@ -1,4 +1,4 @@
-// Ray casting against analytic ray-triangle intersections (issue 3 item 1).
+// Ray casting against analytic ray-triangle intersections.
 
 #include "metrics/raycast.h"
 

@@ -1,12 +1,11 @@
-// The SSME engine against a brute-force evaluation of SPEC 2 written from its text: every sample's
-// ray against every triangle in double precision (Moller-Trumbore), carried points projected by
-// hand, and EPE_{t:t+h,r}, SSME_{h,r}, SSME-bar_r and coverage accumulated as SPEC 2.3-2.9 word
-// them, with a missing predicted frame, overlapping regions, triangles whose vertices are in
-// different regions, a prediction on another triangulation under its own camera (perspective with
-// another pose, distorted, or orthographic), a distorted GT camera, and windows that run past the
-// end of the sequence. The engine
-// (Embree in float, fused kernels, refitted scenes, per-block reductions) must agree up to the
-// float rounding of Embree's hits.
+// The SSME engine against a brute-force evaluation of protocol 2 written from its text: every
+// sample's ray against every triangle in double precision (Moller-Trumbore), carried points
+// projected by hand, and EPE_{t:t+h,r}, SSME_{h,r}, SSME-bar_r and coverage accumulated as
+// protocol 2.3-2.9 word them, with a missing predicted frame, overlapping regions, triangles whose
+// vertices are in different regions, a prediction on another triangulation under its own camera
+// (perspective with another pose, distorted, or orthographic), a distorted GT camera, and windows
+// that run past the end of the sequence. The engine (Embree in float, fused kernels, refitted
+// scenes, per-block reductions) must agree up to the float rounding of Embree's hits.
 
 #include <Eigen/Geometry>
 #include <array>
@@ -70,7 +69,7 @@ InMemoryFrameSource MakeSource(const Surface& s, double k, const std::vector<Cam
   return InMemoryFrameSource(s.tris, std::move(frames));
 }
 
-// ---- The reference: SPEC 2 by hand. ----
+// ---- The reference: protocol 2 by hand. ----
 
 Eigen::Vector3d View(const Camera& camera, const Eigen::Vector3d& x) {
   if (const auto* p = std::get_if<PinholeCamera>(&camera)) {
@@ -121,14 +120,14 @@ struct RefHit {
   Eigen::Vector3d bary;
 };
 
-// Nearest hit of the ray of pixel (u, v) on the view-space mesh (SPEC 2.1): through the pixel for
-// a pinhole camera, parallel to the depth axis for an orthographic one.
+// Nearest hit of the ray of pixel (u, v) on the view-space mesh (protocol 2.1): through the pixel
+// for a pinhole camera, parallel to the depth axis for an orthographic one.
 std::optional<RefHit> Cast(const Camera& camera, const std::vector<Eigen::Vector3d>& view,
                            const std::vector<Triangle>& tris, double u, double v) {
   Eigen::Vector3d origin(0, 0, 0), dir(0, 0, 1);
   bool ortho = true;
   if (const auto* p = std::get_if<PinholeCamera>(&camera)) {
-    // Through the undistorted pixel (SPEC 2.1).
+    // Through the undistorted pixel (protocol 2.1).
     const Eigen::Vector2d n =
         Undistort(p->distortion.coeffs, Eigen::Vector2d((u - p->cx) / p->fx, (v - p->cy) / p->fy));
     dir = Eigen::Vector3d(n.x(), n.y(), 1);
@@ -208,12 +207,12 @@ RefOutput Reference(const InMemoryFrameSource& gt, const InMemoryFrameSource& pr
         const double u = stride * a + (stride - 1) / 2.0, v = stride * b + (stride - 1) / 2.0;
         const auto gh = Cast(g[t]->camera, g[t]->view, gtris, u, v);
         if (!gh) continue;
-        int k = 0;  // the vertex of largest weight, ties to the first (SPEC 2.4)
+        int k = 0;  // the vertex of largest weight, ties to the first (protocol 2.4)
         if (gh->bary[1] > gh->bary[k]) k = 1;
         if (gh->bary[2] > gh->bary[k]) k = 2;
         const uint32_t mask = masks[gtris[gh->tri][k]];
         for (int r = 0; r < kRegions; ++r) out.regions[r].gt += (mask >> r) & 1;
-        if (!p[t]) continue;  // a missing predicted frame is uncovered (SPEC 2.8)
+        if (!p[t]) continue;  // a missing predicted frame is uncovered (protocol 2.8)
         const auto ph = Cast(p[t]->camera, p[t]->view, ptris, u, v);
         if (!ph) continue;
         for (int r = 0; r < kRegions; ++r) out.regions[r].both += (mask >> r) & 1;
@@ -222,10 +221,10 @@ RefOutput Reference(const InMemoryFrameSource& gt, const InMemoryFrameSource& pr
         double total = 0;
         int windows = 0;
         for (int h = 1; h <= nh && t + h < kFrames; ++h) {
-          if (!p[t + h]) continue;  // SPEC 2.9
+          if (!p[t + h]) continue;  // protocol 2.9
           const auto gxh = carried(*g[t + h], gtris, *gh);
           const auto pxh = carried(*p[t + h], ptris, *ph);
-          if (!gx0 || !px0 || !gxh || !pxh) continue;  // SPEC 2.3
+          if (!gx0 || !px0 || !gxh || !pxh) continue;  // protocol 2.3
           const double e = ((*pxh - *px0) - (*gxh - *gx0)).norm();
           total += e;
           ++windows;
@@ -252,7 +251,7 @@ RefOutput Reference(const InMemoryFrameSource& gt, const InMemoryFrameSource& pr
       double epe_sum = 0;
       int frames = 0;
       for (int t = 0; t + h < kFrames; ++t) {
-        if (count[at(t, h, r)] > 0) {  // EPE_{t:t+h,r} is defined (SPEC 2.5)
+        if (count[at(t, h, r)] > 0) {  // EPE_{t:t+h,r} is defined (protocol 2.5)
           epe_sum += sum[at(t, h, r)] / count[at(t, h, r)];
           ++frames;
         }
@@ -282,7 +281,8 @@ PinholeCamera GtCamera() {
 }
 
 // Region bits of the GT's vertices: 0 = all but a corner patch (its pixels are in no region),
-// 1 = the lower half, 2 = every third vertex (many triangles mix masks: SPEC 2.4's vertex choice).
+// 1 = the lower half, 2 = every third vertex (many triangles mix masks: protocol 2.4's vertex
+// choice).
 std::vector<uint32_t> Masks(const Surface& s) {
   std::vector<uint32_t> m(s.local.size(), 0);
   for (size_t i = 0; i < m.size(); ++i) {
@@ -367,7 +367,7 @@ void CompareWithGt(const Camera& gt_camera, const Surface& ps, double k,
   for (const auto& [stride, threads] : runs) Compare(gt, pred, masks, stride, threads);
 }
 
-TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: perspective prediction, own pose",
+TEST_CASE("SSME equals a brute-force evaluation of protocol 2: perspective prediction, own pose",
           "[ssme]") {
   const Surface ps = MakeSurface(9, 7, -1.0, 1.1, -0.9, 0.9, true);
   // The prediction's own world frame and camera: the same view of the surface, other numbers.
@@ -378,7 +378,7 @@ TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: perspective predictio
   pc.cam_from_world.rotation = GtCamera().cam_from_world.rotation * world_from_local.transpose();
   pc.cam_from_world.translation = Eigen::Vector3d(0.03, 0.01, 3.1);
   std::vector<Camera> pred_cameras;
-  for (int t = 0; t < kFrames; ++t) {  // per-frame cameras (SPEC 2: the prediction's frame t)
+  for (int t = 0; t < kFrames; ++t) {  // per-frame cameras (protocol 2: the prediction's frame t)
     PinholeCamera c = pc;
     c.cam_from_world.translation.x() += 0.01 * t;
     pred_cameras.push_back(c);
@@ -386,7 +386,7 @@ TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: perspective predictio
   CompareWithGt(GtCamera(), ps, 1.6, pred_cameras, world_from_local, {{1, 2}, {2, 1}});
 }
 
-TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: distorted cameras", "[ssme]") {
+TEST_CASE("SSME equals a brute-force evaluation of protocol 2: distorted cameras", "[ssme]") {
   const Surface ps = MakeSurface(9, 8, -1.1, 1.15, -0.95, 1.0, true);
   PinholeCamera gc = GtCamera();
   gc.fx = gc.fy = 52;  // the surface reaches the corners, where the distortion is largest
@@ -398,7 +398,7 @@ TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: distorted cameras", "
                 {{1, 2}, {2, 2}});
 }
 
-TEST_CASE("SSME equals a brute-force evaluation of SPEC 2: orthographic prediction", "[ssme]") {
+TEST_CASE("SSME equals a brute-force evaluation of protocol 2: orthographic prediction", "[ssme]") {
   const Surface ps = MakeSurface(10, 8, -1.1, 1.0, -0.95, 0.9, true);
   // Screen-space vertices: (u, v, depth) = A X + b, about 13 pixels per world unit.
   OrthographicCamera oc;

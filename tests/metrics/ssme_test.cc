@@ -1,4 +1,4 @@
-// Analytic checks of the SSME engine (SPEC 2, issue 3 item 6). Scenes are planes under a pinhole
+// Analytic checks of the SSME engine (protocol 2). Scenes are planes under a pinhole
 // camera with f = 128 at depth 16 (one pixel = 1/8 world unit, so grid vertices and translations
 // are exact in float), or screen-space (orthographic) meshes.
 

@@ -16,8 +16,10 @@ redistribution) in a temporary folder:
     every landmark on its own triangle, so an index mix-up cannot go unnoticed.
 Then checks the JSON the converters write (region vertex ids, keypoints7 = iBUG 36, 39, 42, 45,
 33, 48, 54 as triangle + barycentric weights) and that validate_topology accepts it against the
-mesh with no error and no warning. Also checks the error messages for a mask id out of range and
-an embedding without its keys. Exit 77 (ctest SKIP_RETURN_CODE) if numpy is missing.
+mesh with no error and no warning; that the 51-point static embeddings (DECA's static_* entries and
+FLAME's own flame_static_embedding.pkl, pickled Python 2 style, entry i = iBUG 17 + i) give the
+same keypoints7. Also checks the error messages for a mask id out of range and an embedding
+without the keys asked for. Exit 77 (ctest SKIP_RETURN_CODE) if numpy is missing.
 """
 import argparse
 import io
@@ -25,7 +27,6 @@ import json
 import os
 import pickle
 import shutil
-import subprocess
 import sys
 import tempfile
 import types
@@ -36,15 +37,12 @@ except ImportError:
     print("numpy is not installed for", sys.executable, "(apt-get install python3-numpy): skipped")
     sys.exit(77)
 
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from converter_checks import check, failures, run  # noqa: E402
+
 N = 16  # grid side
 NOW_IBUG = [36, 39, 42, 45, 33, 48, 54]
-failures = []
-
-
-def check(condition, message):
-    if not condition:
-        failures.append(message)
-        print("FAIL:", message)
 
 
 def grid_mesh():
@@ -109,14 +107,6 @@ def install_fake_torch():
             return (_rebuild_tensor_v2, (self.array.tobytes(), self.array.shape, str(self.array.dtype)))
 
     return FakeTensor
-
-
-def run(args, expect_ok=True):
-    result = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    if expect_ok and result.returncode != 0:
-        failures.append(f"{' '.join(args)} exited {result.returncode}: {result.stderr}")
-        print(result.stdout, result.stderr)
-    return result
 
 
 def main():
@@ -245,14 +235,52 @@ def main():
                   "--num-vertices", str(nv)], expect_ok=False)
     check(result.returncode != 0 and "'nose'" in result.stderr and str(nv + 4) in result.stderr,
           f"mask id out of range: {result.returncode} {result.stderr.strip()}")
+    # --- the 51-point static embeddings (entry i = iBUG 17 + i) give the same keypoints7 ---
+    full_keypoints = descriptor["keypoints7"]
     no_full = {k: v for k, v in embedding.items() if not k.startswith("full_")}
     no_full_path = os.path.join(work, "no_full.npy")
     np.save(no_full_path, no_full, allow_pickle=True)
+    flame_static_path = os.path.join(work, "flame_static_embedding.pkl")
+    buffer = io.BytesIO()  # FLAME's own file: a Python 2 pickle of numpy arrays
+    Py2StylePickler(buffer, protocol=2).dump({
+        "lmk_face_idx": full_faces[17:].astype(np.uint32),
+        "lmk_b_coords": full_bary[17:].astype(np.float64)})
+    with open(flame_static_path, "wb") as f:
+        f.write(buffer.getvalue())
+    for label, path in (("DECA static_*", no_full_path), ("FLAME static", flame_static_path)):
+        static_json = os.path.join(work, "static.json")
+        result = run([sys.executable, lmk_script, path, "--faces", head, "-o", static_json,
+                      "--num-vertices", str(nv)])
+        check("51-point" in result.stdout, f"{label}: {result.stdout.strip()}")
+        if result.returncode == 0:
+            with open(static_json) as f:
+                static = json.load(f)
+            same = [a["triangle"] == b["triangle"] and
+                    max(abs(x - y) for x, y in zip(a["bary"], b["bary"])) < 1e-6
+                    for a, b in zip(static["keypoints7"], full_keypoints)]
+            check(len(same) == 7 and all(same), f"{label}: keypoints7 differ from the full "
+                  f"embedding's at {[k for k, ok in enumerate(same) if not ok]}")
+            check_static = run([args.validate, static_json, "--mesh", head])
+            check("0 error(s)" in check_static.stdout, f"{label}: {check_static.stdout.strip()}")
+    # DECA's file holds both: auto takes the full one, --landmarks static the static one.
+    result = run([sys.executable, lmk_script, lmk_path, "--faces", head, "-o",
+                  os.path.join(work, "s.json"), "--num-vertices", str(nv), "--landmarks",
+                  "static"])
+    check("'static_lmk_faces_idx'" in result.stdout, f"--landmarks static: {result.stdout}")
     result = run([sys.executable, lmk_script, no_full_path, "--faces", head, "-o",
-                  os.path.join(work, "y.json"), "--num-vertices", str(nv)], expect_ok=False)
+                  os.path.join(work, "y.json"), "--num-vertices", str(nv), "--landmarks", "full"],
+                 expect_ok=False)
     check(result.returncode != 0 and "full_lmk_faces_idx" in result.stderr and
           "static_lmk_faces_idx" in result.stderr,
-          f"embedding without full_* keys: {result.returncode} {result.stderr.strip()}")
+          f"--landmarks full without full_* keys: {result.returncode} {result.stderr.strip()}")
+    only_dynamic = {k: v for k, v in no_full.items() if k.startswith("dynamic_")}
+    only_dynamic_path = os.path.join(work, "only_dynamic.npy")
+    np.save(only_dynamic_path, only_dynamic, allow_pickle=True)
+    result = run([sys.executable, lmk_script, only_dynamic_path, "--faces", head, "-o",
+                  os.path.join(work, "z.json"), "--num-vertices", str(nv)], expect_ok=False)
+    check(result.returncode != 0 and all(k in result.stderr for k in (
+        "'full_lmk_faces_idx'", "'static_lmk_faces_idx'", "'lmk_face_idx'")),
+          f"embedding without landmark keys: {result.returncode} {result.stderr.strip()}")
 
     if failures:
         print(f"{len(failures)} failure(s); files kept in {work}")

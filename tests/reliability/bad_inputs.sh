@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # tests/reliability/bad_inputs.sh SSME_EVAL SSME_SYNTH WORK_DIR
-# Issue 8.3 / 8.6: runs ssme_eval on a corpus of broken trees built here at run time from the
+# Runs ssme_eval on a corpus of broken trees built here at run time from the
 # synthetic "tiny" subset (GT + the perspective-adapter tracker "flowface_like"). For every case:
 #   - the exit code is the documented one (docs/reliability.md): 0, or 3 for invalid input;
 #   - never a crash (exit >= 128, a signal) or a hang (timeout 60 s -> exit 124);
@@ -147,6 +147,32 @@ begin cameras_json_missing
 rm "$M/$SEQ/cameras.json"
 expect 3 "cameras.json"
 
+# Finite numbers that compose into overflowing flows or an unmeasurable GT (protocol 1.6).
+begin krt_focal_1e200
+awk 'NR % 9 == 2 { $1 = "1e200" } { print }' "$BASE/gt/$SUBJECT/KRT" >"$G/$SUBJECT/KRT"
+expect 3 "$SUBJECT/KRT:2: camera"
+
+begin gt_projected_far_larger_than_image
+awk 'NR % 9 == 2 { $1 = 5000000 } NR % 9 == 3 { $2 = 5000000 } { print }' \
+  "$BASE/gt/$SUBJECT/KRT" >"$G/$SUBJECT/KRT"
+expect 3 "the camera shows the GT mesh"
+
+begin gt_projected_sub_pixel
+awk 'NR % 9 == 2 { $1 = 0.0001 } NR % 9 == 3 { $2 = 0.0001 } { print }' \
+  "$BASE/gt/$SUBJECT/KRT" >"$G/$SUBJECT/KRT"
+expect 3 "the camera shows the GT mesh"
+
+begin cameras_json_focal_1e200
+flatten_json "$M/$SEQ/cameras.json"
+sed -i -E 's/"K": *\[ *\[ *[-0-9.eE+]+/"K": [[1e200/g' "$M/$SEQ/cameras.json"
+expect 3 "cameras.json"
+
+begin temporal_sigma_underflow
+flatten_json "$M/method.json"
+sed -i -E 's/\{ *"name"/{"options": {"temporal_sigma": 1e-300}, "name"/' "$M/method.json"
+grep -q "temporal_sigma" "$M/method.json" || fail "could not set temporal_sigma"
+expect 3 "temporal_sigma"
+
 # ---- Frames ----
 begin empty_sequence
 flatten_json "$G/benchmark.json"
@@ -158,6 +184,30 @@ flatten_json "$G/benchmark.json"
 sed -i -E 's/, *"frames": *\[[^]]*\]//g; s/"frames": *\[[^]]*\] *,//g' "$G/benchmark.json"
 rm -f "$G/$SUBJECT/frame_list.txt" "$G/$SUBJECT/tracked_mesh/$SEGMENT/"*
 expect 3 "$SEGMENT"
+
+# ---- Units and head pose (protocol 5.3, 5.5) ----
+begin units_not_mm
+flatten_json "$G/benchmark.json"
+sed -i -E 's/"units": *"mm"/"units": "cm"/' "$G/benchmark.json"
+expect 3 'benchmark.json: units: "cm" is not accepted'
+
+# The tiny GT is head-relative with a <frame>_transform.txt per frame, as in Multiface.
+begin head_pose_file_missing
+rm "${GBIN%.bin}_transform.txt"
+expect 3 "have no head pose <frame>_transform.txt in $G/$SUBJECT/tracked_mesh/$SEGMENT"
+grep -qF "${BIN%.bin}" "$C/stderr.txt" || fail "the message does not name frame ${BIN%.bin}"
+
+begin head_pose_not_rotation
+printf '1 0 0 0\n0 2 0 0\n0 0 1 0\n' >"${GBIN%.bin}_transform.txt"
+expect 3 "${BIN%.bin}_transform.txt: R is not a rotation"
+
+begin head_pose_opt_out
+flatten_json "$G/benchmark.json"
+sed -i -E 's/"units": *"mm"/"units": "mm", "options": {"apply_head_pose": false}/' "$G/benchmark.json"
+rm "${GBIN%.bin}_transform.txt"
+expect 0 ""
+grep -q '"head_pose_applied": false' "$C/out/results/flowface_like.json" ||
+  fail "results/flowface_like.json does not say the head pose was not applied"
 
 # A GT frame without a predicted mesh: listed in the results, not an error; --strict: error.
 begin gt_frame_not_in_prediction
@@ -275,6 +325,51 @@ begin symlink_loop_subject
 mv "$G/$SUBJECT" "$G/$SUBJECT.real"
 ln -s "$SUBJECT" "$G/$SUBJECT"
 expect 3 "$SUBJECT"
+
+# Prediction folders that are there but cannot be read as folders: never "every frame missing".
+begin symlink_loop_sequence_folder
+rm -r "$M/$SEQ"
+ln -s "$SEQ" "$M/$SEQ"
+expect 3 "$SEQ: a symbolic-link loop"
+
+begin sequence_folder_is_a_file
+rm -r "$M/$SEQ"
+echo "not a folder" >"$M/$SEQ"
+expect 3 "$SEQ: a regular file, not a folder (expected a sequence folder)"
+
+begin symlink_loop_meshes_folder
+rm -r "$M/$SEQ/meshes"
+ln -s meshes "$M/$SEQ/meshes"
+expect 3 "$SEQ/meshes: a symbolic-link loop"
+
+begin meshes_folder_is_a_file
+rm -r "$M/$SEQ/meshes"
+echo "not a folder" >"$M/$SEQ/meshes"
+expect 3 "$SEQ/meshes: a regular file, not a folder"
+
+begin symlink_loop_method_folder
+ln -s loop "$C/pred/loop"
+expect 3 "pred/loop: a symbolic-link loop"
+
+begin method_json_is_a_folder
+rm "$M/method.json"
+mkdir "$M/method.json"
+expect 3 "flowface_like/method.json: not a regular file"
+
+# A sequence folder named after its segment: the folder matches no GT sequence and the sequence
+# has no frame; both named, with the closest GT id (protocol 5.7); --allow-missing evaluates.
+begin sequence_folder_named_after_segment
+SEG_OF_SEQ=$(echo "$SEQ" | awk -F-- '{print $2}')
+mv "$M/$SEQ" "$M/$SEG_OF_SEQ"
+expect 3 "$SEG_OF_SEQ: matches no GT sequence (closest GT id: \"$SEQ\")"
+grep -qF "$SEQ: no such folder" "$C/stderr.txt" || fail "the message does not name $SEQ"
+begin sequence_folder_named_after_segment_allowed
+mv "$M/$SEQ" "$M/$(echo "$SEQ" | awk -F-- '{print $2}')"
+expect 0 "" --allow-missing
+
+begin sequence_without_matched_frames
+for f in "$M/$SEQ/meshes/"*.obj; do mv "$f" "${f%.obj}_x.obj"; done
+expect 3 "$SEQ: 0 of"
 
 begin sparse_2g_gt_bin
 rm "$GBIN"

@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # tests/reliability/determinism.sh SSME_EVAL SSME_SYNTH WORK_DIR
-# Issue 8.4: the outputs of ssme_eval do not depend on the thread count or on the work split.
+# The outputs of ssme_eval do not depend on the thread count or on the work split.
 # On the synthetic "tiny" subset (generated here), compares byte for byte every output file
 # (results/*.json, leaderboard.json, the reports; not the cache) of
 #   --threads 1   vs   --threads 2
-#   one run (--threads 2)   vs   --shard 0/3, 1/3, 2/3 (threads 1, 2, 1) + `ssme_eval merge`.
+#   one run (--threads 2)   vs   --shard 0/3, 1/3, 2/3 (threads 1, 2, 1) + `ssme_eval merge`,
+# the shards given other spellings of the same folders (relative, with "./" and "..").
 set -uo pipefail
 if [ $# -ne 3 ]; then
   echo "usage: determinism.sh SSME_EVAL SSME_SYNTH WORK_DIR" >&2
   exit 2
 fi
-EVAL=$1 SYNTH=$2 WORK=$3
+EVAL=$(realpath "$1") SYNTH=$(realpath "$2") WORK=$(realpath -m "$3")
 rm -rf "$WORK"
 mkdir -p "$WORK"
 fail=0
@@ -57,6 +58,9 @@ timeout 600 "$SYNTH" --size tiny --out "$WORK/data" 2>"$WORK/synth.err" || {
   exit 1
 }
 GT="$WORK/data/gt" PRED="$WORK/data/pred"
+# A mesh file no GT frame matches: the results list it, relative to --pred (protocol 5.15).
+first_meshes=$(ls -d "$PRED"/*/*/meshes | head -1)
+cp "$(ls "$first_meshes"/* | head -1)" "$first_meshes/999999.obj"
 # Fewer windows than the default 30 keep the suite short under ASan; the reductions are the same.
 OPTS=(--windows 8 --cd-every 2 --heatmaps 0,5)
 run threads1 --gt "$GT" --pred "$PRED" --out "$WORK/t1" --threads 1 "${OPTS[@]}"
@@ -64,10 +68,11 @@ run threads2 --gt "$GT" --pred "$PRED" --out "$WORK/t2" --threads 2 "${OPTS[@]}"
 same_outputs "threads 1 vs 2" "$WORK/t1" "$WORK/t2"
 
 threads=(1 2 1)
+gts=("$GT" data/gt ./data/../data/gt)
+preds=("$PRED" ./data/pred data/gt/../pred/)
 for i in 0 1 2; do
-  run "shard$i" --gt "$GT" --pred "$PRED" --out "$WORK/shard$i" --threads "${threads[$i]}" \
-    "${OPTS[@]}" \
-    --shard "$i/3"
+  (cd "$WORK" && run "shard$i" --gt "${gts[$i]}" --pred "${preds[$i]}" --out "$WORK/shard$i" \
+    --threads "${threads[$i]}" "${OPTS[@]}" --shard "$i/3") || exit 1
   if ls "$WORK/shard$i"/results/*.json >/dev/null 2>&1 || [ -e "$WORK/shard$i/leaderboard.json" ]; then
     echo "FAIL [shard $i/3] a shard run wrote results (only the merge may)" >&2
     fail=1
@@ -75,4 +80,13 @@ for i in 0 1 2; do
 done
 run merge merge "$WORK/shard0" "$WORK/shard1" "$WORK/shard2" --out "$WORK/merged"
 same_outputs "1 shard vs 3 shards merged" "$WORK/t2" "$WORK/merged"
+grep -qF '"unmatched_files": [' "$WORK/t2"/results/*.json &&
+  grep -rqF '/meshes/999999.obj"' "$WORK/t2"/results/ || {
+  echo "FAIL the unmatched mesh is not listed in the results" >&2
+  fail=1
+}
+if grep -rqF "$WORK" "$WORK/t2"/results/ "$WORK/t2"/leaderboard.json; then
+  echo "FAIL the results name the work folder: they depend on how --gt / --pred were typed" >&2
+  fail=1
+fi
 exit $fail

@@ -1,14 +1,19 @@
-// Limits of issue 8.5: inputs beyond sane bounds are refused with a message naming the file before
-// they can exhaust memory or time. Each limit is probed just beyond its bound (and, where cheap,
-// at the bound) so a check that moved or vanished fails here.
+// Limits (protocol 6.5): inputs beyond sane bounds are refused with a message naming the file
+// before they can exhaust memory or time. Each limit is probed just beyond its bound (and, where
+// cheap, at the bound) so a check that moved or vanished fails here.
 
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "adapters/ground_truth.h"
 #include "core/error.h"
@@ -89,12 +94,21 @@ TEST_CASE("files larger than the reader's limit are refused by size, without rea
   CHECK_INPUT_ERROR(ReadMultifaceBin(SparseFile(dir, "huge.bin", two_gb), std::nullopt),
                     "huge.bin");
   CHECK_INPUT_ERROR(ReadKrt(SparseFile(dir, "KRT", two_gb)), "KRT");
-  CHECK_INPUT_ERROR(ReadJsonFile(SparseFile(dir, "huge.json", two_gb)), "huge.json");
+  CHECK_INPUT_ERROR(ReadJsonFile(SparseFile(dir, "huge.json", two_gb), kMaxOutputJsonBytes),
+                    "huge.json");
   CHECK_INPUT_ERROR(ReadHeadPose(SparseFile(dir, "pose.txt", two_gb)), "pose.txt");
   // The limits themselves: just above each one.
   CHECK_INPUT_ERROR(ReadObj(SparseFile(dir, "a.obj", kMaxMeshFileBytes + 1)), "a.obj");
   CHECK_INPUT_ERROR(ReadKrt(SparseFile(dir, "KRT2", (uintmax_t{64} << 20) + 1)), "KRT2");
-  CHECK_INPUT_ERROR(ReadJsonFile(SparseFile(dir, "b.json", (uintmax_t{256} << 20) + 1)), "b.json");
+  CHECK_INPUT_ERROR(
+      ReadBenchmarkJson(SparseFile(dir, "benchmark.json", kMaxBenchmarkJsonBytes + 1)),
+      "benchmark.json: file is");
+  CHECK_INPUT_ERROR(ReadMethodJson(SparseFile(dir, "method.json", kMaxMethodJsonBytes + 1)),
+                    "method.json: file is");
+  CHECK_INPUT_ERROR(ReadCamerasJson(SparseFile(dir, "cameras.json", kMaxCameraJsonBytes + 1)),
+                    "cameras.json: file is");
+  CHECK_INPUT_ERROR(ReadTopologyJson(SparseFile(dir, "topology.json", kMaxTopologyJsonBytes + 1)),
+                    "topology.json: file is");
   CHECK_INPUT_ERROR(
       ReadMultifaceBin(SparseFile(dir, "c.bin", kMaxMeshVertices * 12 + 12), std::nullopt),
       "c.bin");
@@ -123,15 +137,13 @@ TEST_CASE("image sizes above 16384 px per side are refused") {
 
 TEST_CASE("sequences of more than 1 M frames are refused") {
   TempDir dir;
+  // In the JSON files the size and memory limits of protocol 6.5 come first: 1 M frame names of
+  // one byte need 80 MB of DOM, more than a 4 MiB benchmark.json may take, and 1 M cameras.json
+  // entries more than 16 MiB of text or its memory bound.
   SECTION("benchmark.json frames") {
-    // Checked before the names, so 1 M + 1 copies of one name fail on the count.
     const std::string path =
         dir.Write("benchmark.json", Benchmark("[64, 64]", RepeatedFrames(kMaxSequenceFrames + 1)));
-    CHECK_INPUT_ERROR(ReadBenchmarkJson(path), "sequences[0].frames: 1000001 frames");
-    // At the bound, the count passes and the duplicate name is what fails.
-    const std::string at_bound =
-        dir.Write("bound.json", Benchmark("[64, 64]", RepeatedFrames(kMaxSequenceFrames)));
-    CHECK_INPUT_ERROR(ReadBenchmarkJson(at_bound), "duplicate frame");
+    CHECK_INPUT_ERROR(ReadBenchmarkJson(path), "benchmark.json: invalid JSON: its structure needs");
   }
   SECTION("cameras.json frames") {
     std::string text = R"({"image_size": [64, 64], "frames": {)";
@@ -141,8 +153,8 @@ TEST_CASE("sequences of more than 1 M frames are refused") {
     }
     text += "}}";
     const auto start = std::chrono::steady_clock::now();
-    CHECK_INPUT_ERROR(ReadCamerasJson(dir.Write("cameras.json", text)), "1000001 frames");
-    // Building the object is linear (nlohmann's ordered_json parser alone took hours here).
+    CHECK_INPUT_ERROR(ReadCamerasJson(dir.Write("cameras.json", text)),
+                      "cameras.json: invalid JSON: its structure needs");
     CHECK(SecondsSince(start) < 30.0);
   }
   SECTION("frame_list.txt lines of one segment") {
@@ -168,26 +180,181 @@ TEST_CASE("JSON objects with many keys parse in linear time; duplicates and deep
     text += (i ? ",\"" : "\"") + std::to_string(i) + "\":" + std::to_string(i);
   text += "}";
   const auto start = std::chrono::steady_clock::now();
-  const nlohmann::ordered_json json = ReadJsonFile(dir.Write("keys.json", text));
+  const nlohmann::ordered_json json =
+      ReadJsonFile(dir.Write("keys.json", text), kMaxCameraJsonBytes);
   CHECK(SecondsSince(start) < 20.0);  // was O(n^2): ~7 min for 200k keys
   REQUIRE(json.size() == 200000);
   CHECK(json.begin().key() == "0");  // file order kept (ordered_json)
   CHECK(json.at("123456").get<int>() == 123456);
   CHECK((--json.end()).key() == "199999");
 
-  CHECK_INPUT_ERROR(ReadJsonFile(dir.Write("dup.json", R"({"a": 1, "b": {"c": 2}, "a": 3})")),
+  CHECK_INPUT_ERROR(ReadJsonFile(dir.Write("dup.json", R"({"a": 1, "b": {"c": 2}, "a": 3})"),
+                                 kMaxCameraJsonBytes),
                     "dup.json: invalid JSON: duplicate key \"a\"");
   // The same key in different objects is fine.
-  CHECK(ReadJsonFile(dir.Write("nodup.json", R"({"a": {"a": 1}, "b": [{"a": 2}]})"))["b"][0]["a"] ==
-        2);
-  CHECK_INPUT_ERROR(ReadJsonFile(dir.Write("deep.json", std::string(100000, '['))),
-                    "deep.json: invalid JSON: nested deeper than 64 levels");
-  CHECK(ReadJsonFile(dir.Write("ok_depth.json", std::string(64, '[') + std::string(64, ']')))
+  CHECK(ReadJsonFile(dir.Write("nodup.json", R"({"a": {"a": 1}, "b": [{"a": 2}]})"),
+                     kMaxCameraJsonBytes)["b"][0]["a"] == 2);
+  CHECK_INPUT_ERROR(
+      ReadJsonFile(dir.Write("deep.json", std::string(100000, '[')), kMaxCameraJsonBytes),
+      "deep.json: invalid JSON: nested deeper than 64 levels");
+  CHECK(ReadJsonFile(dir.Write("ok_depth.json", std::string(64, '[') + std::string(64, ']')),
+                     kMaxCameraJsonBytes)
             .is_array());
   // Syntax errors keep their line and column.
-  CHECK_INPUT_ERROR(ReadJsonFile(dir.Write("syntax.json", "{\n  \"a\": [1, 2,,]\n}")),
-                    "syntax.json:2:");
-  CHECK_INPUT_ERROR(ReadJsonFile(dir.Write("overflow.json", "[1e999]")), "overflow.json");
+  CHECK_INPUT_ERROR(
+      ReadJsonFile(dir.Write("syntax.json", "{\n  \"a\": [1, 2,,]\n}"), kMaxCameraJsonBytes),
+      "syntax.json:2:");
+  CHECK_INPUT_ERROR(ReadJsonFile(dir.Write("overflow.json", "[1e999]"), kMaxCameraJsonBytes),
+                    "overflow.json");
+}
+
+TEST_CASE("JSON whose parsed form would outgrow its memory bound is refused while it is read") {
+  TempDir dir;
+  // 4 MB of empty arrays: ~100 bytes of DOM per 3 bytes of text, over 3 x size + 64 MiB.
+  std::string tiny = "[";
+  while (tiny.size() < (size_t{4} << 20)) tiny += "[],";
+  tiny += "[]]";
+  CHECK_INPUT_ERROR(ReadJsonFile(dir.Write("tiny.json", tiny), kMaxCameraJsonBytes),
+                    "tiny.json: invalid JSON: its structure needs more than 76 MB");
+  // The same size of numbers is within the bound and reads.
+  std::string numbers = "[";
+  while (numbers.size() < (size_t{4} << 20)) numbers += "0.25,";
+  numbers += "1]";
+  const nlohmann::ordered_json json =
+      ReadJsonFile(dir.Write("numbers.json", numbers), kMaxCameraJsonBytes);
+  CHECK(json.size() == (numbers.size() - 2) / 5 + 1);
+  CHECK(json.back().get<double>() == 1.0);
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+#define SSME_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SSME_TEST_ASAN 1
+#endif
+#endif
+
+// The readers a child process runs on a file (the hidden test case below), by kind.
+void ReadJsonOfKind(const std::string& kind, const std::string& path) {
+  if (kind == "benchmark") ReadBenchmarkJson(path);
+  if (kind == "cameras") ReadCamerasJson(path);
+  if (kind == "topology") ReadTopologyJson(path);
+  if (kind == "method") ReadMethodJson(path);
+}
+
+// A line "<key>: <n> kB" of /proc/self/status, in bytes.
+size_t ProcStatusBytes(const std::string& key) {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind(key + ":", 0) == 0) return std::stoull(line.substr(key.size() + 1)) * 1024;
+  }
+  return 0;
+}
+
+// Run by ReadingPeakBytes in a fresh process of this test program: reads one file and writes how
+// far the process's peak resident memory (VmHWM) rose above its resident size before reading.
+// The program's own few tens of MB (the shared libraries of OpenCV's image codecs) are not the
+// reading's.
+TEST_CASE("json memory child", "[.json-memory-child]") {
+  const char* kind = std::getenv("SSME_JSON_MEMORY_KIND");
+  const char* path = std::getenv("SSME_JSON_MEMORY_FILE");
+  const char* out = std::getenv("SSME_JSON_MEMORY_OUT");
+  REQUIRE(kind != nullptr);
+  REQUIRE(path != nullptr);
+  REQUIRE(out != nullptr);
+  const size_t before = ProcStatusBytes("VmRSS");
+  try {
+    ReadJsonOfKind(kind, path);
+  } catch (const InputError&) {
+  }
+  const size_t peak = ProcStatusBytes("VmHWM");
+  std::ofstream(out) << (peak > before ? peak - before : 0) << "\n";
+}
+
+// How much resident memory reading `path` as `kind` takes, in bytes, measured in a new process of
+// this test program (a forked or spawned child would count this process's pages).
+size_t ReadingPeakBytes(const std::string& kind, const std::string& path) {
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string out = path + ".peak";
+  const std::string kind_env = "SSME_JSON_MEMORY_KIND=" + kind;
+  const std::string file_env = "SSME_JSON_MEMORY_FILE=" + path;
+  const std::string out_env = "SSME_JSON_MEMORY_OUT=" + out;
+  std::vector<char*> argv = {const_cast<char*>(self.c_str()),
+                             const_cast<char*>("json memory child"), nullptr};
+  std::vector<char*> envp = {const_cast<char*>(kind_env.c_str()),
+                             const_cast<char*>(file_env.c_str()),
+                             const_cast<char*>(out_env.c_str()), nullptr};
+  pid_t pid = 0;
+  REQUIRE(posix_spawn(&pid, self.c_str(), nullptr, nullptr, argv.data(), envp.data()) == 0);
+  int status = 0;
+  REQUIRE(waitpid(pid, &status, 0) == pid);
+  REQUIRE(WIFEXITED(status));
+  REQUIRE(WEXITSTATUS(status) == 0);
+  size_t bytes = 0;
+  std::ifstream(out) >> bytes;
+  REQUIRE(bytes > 0);
+  return bytes;
+}
+
+// A file of at most `limit` bytes: `head`, then item(0), item(1), ... joined by ',', then `tail`.
+std::string FillTo(size_t limit, const std::string& head,
+                   const std::function<std::string(size_t)>& item, const std::string& tail) {
+  std::string text = head;
+  text.reserve(limit);
+  for (size_t i = 0;; ++i) {
+    const std::string next = (i ? "," : "") + item(i);
+    if (text.size() + next.size() + tail.size() > limit) break;
+    text += next;
+  }
+  return text + tail;
+}
+
+TEST_CASE("reading any JSON file up to its size limit peaks below 4 x its size + 100 MB",
+          "[memory]") {
+#if defined(SSME_TEST_ASAN)
+  WARN("AddressSanitizer's shadow memory makes resident sizes meaningless: not measured");
+  return;
+#endif
+  TempDir dir;
+  struct Case {
+    std::string name, kind;
+    size_t limit;
+    std::string head;
+    std::function<std::string(size_t)> item;
+    std::string tail;
+  };
+  const auto same = [](std::string text) { return [text](size_t) { return text; }; };
+  const std::string camera = R"({"K": [[1,0,0],[0,1,0],[0,0,1]], "R": [[1,0,0],[0,1,0],[0,0,1]],)"
+                             R"( "t": [0,0,1]})";
+  const std::vector<Case> cases = {
+      // The most memory per byte each kind can hold while valid, and some that are not.
+      {"frames.json", "benchmark", kMaxBenchmarkJsonBytes,
+       R"({"name": "b", "image_size": [64, 64], "topology": "t.json", "sequences": [)"
+       R"({"id": "s", "subject": "a", "segment": "b", "camera": "c", "frames": [)",
+       [](size_t i) { return "\"" + std::to_string(i) + "\""; }, "]}]}"},
+      {"arrays.json", "benchmark", kMaxBenchmarkJsonBytes, R"({"extra": [)", same("[]"), "]}"},
+      {"cameras.json", "cameras", kMaxCameraJsonBytes, R"({"image_size": [64, 64], "frames": {)",
+       [&camera](size_t i) { return "\"" + std::to_string(i) + "\": " + camera; }, "}}"},
+      {"zeros.json", "cameras", kMaxCameraJsonBytes, R"({"extra": [)", same("0"), "]}"},
+      {"topology.json", "topology", kMaxTopologyJsonBytes, R"({"num_vertices": 3, "triangles": [)",
+       same("[0,1,2]"), "]}"},
+      {"objects.json", "method", kMaxMethodJsonBytes, R"({"extra": [)", same("{}"), "]}"},
+  };
+  for (const Case& c : cases) {
+    std::string path;
+    size_t size = 0;
+    {
+      const std::string text = FillTo(c.limit, c.head, c.item, c.tail);
+      REQUIRE(text.size() <= c.limit);
+      REQUIRE(text.size() > c.limit - 400);
+      path = dir.Write(c.name, text);
+      size = text.size();
+    }
+    const size_t peak = ReadingPeakBytes(c.kind, path);
+    INFO(c.name << ": " << size << " bytes, reading took " << (peak >> 20) << " MiB");
+    CHECK(peak <= 4 * size + 100'000'000);
+  }
 }
 
 TEST_CASE("frame names from frame_list.txt must be safe file names") {

@@ -1,4 +1,4 @@
-// Names that become file names or JSON strings of the outputs (issue 8.6): path-like, control,
+// Names that become file names or JSON strings of the outputs: path-like, control,
 // over-long and non-UTF-8 names are refused with the reason, valid UTF-8 is accepted.
 
 #include <catch2/catch.hpp>
@@ -50,7 +50,7 @@ TEST_CASE("method folders whose names cannot name result files are refused") {
   };
   const std::vector<MethodEntry> ok = LoadMethod(make_method("good_method"));
   REQUIRE(ok.size() == 1);
-  CHECK(ok[0].id == "good_method");
+  CHECK(ok[0].method.id == "good_method");
   CHECK_INPUT_ERROR(LoadMethod(make_method("method\xff")),
                     "the method folder name cannot be used as a file name (it is not valid UTF-8)");
   CHECK_INPUT_ERROR(LoadMethod(make_method(std::string(200, 'm'))), "200 bytes long");

@@ -3,7 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include "core/error.h"
-#include "reports/results_json.h"
+#include "reports/results_file.h"
 #include "sample_results.h"
 
 using namespace ssme;

@@ -1,14 +1,25 @@
 #pragma once
 
-// Hand-made results for the reports tests: known numbers, nulls with reasons, hostile names.
+// Hand-made results for the reports tests: known numbers, nulls with reasons, hostile names; and
+// the lines of a rendered text.
 
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "benchmark/aggregate.h"
 #include "benchmark/results.h"
 
 namespace ssme::test {
+
+// The lines of `text`, without their line ends.
+inline std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
 
 inline RegionResult SampleRegion(const std::string& name, std::optional<double> ssme,
                                  std::optional<double> cd, int num_windows = 3) {
@@ -27,14 +38,14 @@ inline RegionResult SampleRegion(const std::string& name, std::optional<double> 
   r.coverage = ssme ? 0.9 : 0.0;
   r.sequences_used = ssme ? 1 : 0;
   if (cd) {
-    r.cd = CdValues{*cd, *cd * 0.9, *cd * 0.5, 1};
+    r.cd = CdStats{*cd, *cd * 0.9, *cd * 0.5, 1};
   } else {
     r.cd_reason = "not modelled by the prediction";
   }
   return r;
 }
 
-// Regions face, eyes, nose, mouth, ears (SPEC 2.4 default order). values: face SSME and CD; the
+// Regions face, eyes, nose, mouth, ears (protocol 2.4 default order). values: face SSME and CD; the
 // other regions scale them; `ears` false makes ears null.
 inline EntryResult SampleEntry(const std::string& name, const std::string& id,
                                const std::string& category, std::optional<double> face_ssme,
@@ -60,6 +71,43 @@ inline EntryResult SampleEntry(const std::string& name, const std::string& id,
   s.regions = e.summary;
   for (RegionResult& r : s.regions) r.sequences_used = 0;
   e.sequences = {s};
+  return e;
+}
+
+// An entry of several sequences (protocol 8 tests): sequence s has, in every region, SSME_h =
+// values[s] * the region's scale for every h and CD mean = values[s] / 2; sequence s is "seq<s>",
+// in segment "E00<s mod 2>", seen from yaw -40 + 20 s and pitch 15 ((s mod 3) - 1) degrees. The
+// summary is the protocol 4.1 aggregate.
+inline EntryResult MultiSequenceEntry(const std::string& name, const std::string& id,
+                                      const std::string& category,
+                                      const std::vector<double>& values) {
+  EntryResult e;
+  e.benchmark = "demo";
+  e.method = MethodInfo{name, category, "perspective", id, id, 0};
+  e.config.num_windows = 3;
+  e.config.tool_version = "test";
+  e.region_names = {"face", "eyes", "nose", "mouth", "ears"};
+  const double scale[] = {1.0, 0.8, 0.6, 1.2, 1.5};
+  for (size_t s = 0; s < values.size(); ++s) {
+    SequenceResult sequence;
+    sequence.id = "seq" + std::to_string(s);
+    sequence.num_frames = 10;
+    sequence.segment = "E00" + std::to_string(s % 2);
+    sequence.view = SequenceView{-40.0 + 20.0 * s, 15.0 * (static_cast<int>(s % 3) - 1)};
+    for (size_t r = 0; r < e.region_names.size(); ++r) {
+      RegionResult region;
+      region.name = e.region_names[r];
+      region.ssme = values[s] * scale[r];
+      region.ssme_h.assign(3, values[s] * scale[r]);
+      region.windows_used = 3;
+      region.counts_per_h.assign(3, 9);
+      region.coverage = 0.9;
+      region.cd = CdStats{values[s] / 2, values[s] / 2, 0.1, 1000};
+      sequence.regions.push_back(std::move(region));
+    }
+    e.sequences.push_back(std::move(sequence));
+  }
+  e.summary = AggregateSequences(e.sequences, e.region_names, 3);
   return e;
 }
 

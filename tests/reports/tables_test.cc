@@ -8,16 +8,10 @@
 #include "sample_results.h"
 
 using namespace ssme;
+using test::Lines;
 using test::SampleEntry;
 
 namespace {
-
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
 
 std::vector<std::string> Cells(const std::string& row) {
   std::vector<std::string> cells;
@@ -54,6 +48,17 @@ std::vector<EntryResult> PaperLike() {
 }
 
 }  // namespace
+
+TEST_CASE("The bold rule: the lowest value of a column at two decimals, never a null") {
+  using Column = std::vector<std::optional<double>>;
+  // 1.004 and 1.001 both print as 1.00; 0.996 too (rounded up).
+  CHECK(BestCells(Column{1.004, 1.001, std::nullopt, 2.0}) ==
+        std::vector<bool>{true, true, false, false});
+  CHECK(BestCells(Column{1.004, 0.996, 1.006}) == std::vector<bool>{true, true, false});
+  CHECK(BestCells(Column{std::nullopt, std::nullopt}) == std::vector<bool>{false, false});
+  CHECK(BestCells(Column{}).empty());
+  CHECK(TableValue(2.346) == "2.35");  // two decimals, as printed
+}
 
 TEST_CASE("Region order follows the paper's Table 2") {
   CHECK(TableRegionOrder({"face", "eyes", "nose", "mouth", "ears", "forehead"}) ==
@@ -94,7 +99,7 @@ TEST_CASE("Markdown table: Table 2 blocks, one row per method, '-' for null, bes
 }
 
 TEST_CASE("A sequence method's smoothed entry gets a row of its own") {
-  // SPEC 5: temporal_sigma works for any adapter; a sequence method's smoothed entry would
+  // protocol 5: temporal_sigma works for any adapter; a sequence method's smoothed entry would
   // otherwise claim its own method's sequence cell.
   std::vector<EntryResult> results = {SampleEntry("Seq", "seq", "sequence", 2.0, 1.0),
                                       SampleEntry("Seq", "seq_smoothed", "sequence", 1.5, 1.0),
@@ -118,7 +123,7 @@ TEST_CASE("A sequence method's smoothed entry gets a row of its own") {
 }
 
 TEST_CASE("Values over fewer than all sequences are marked in every table") {
-  // B's face SSME averages 1 of its 2 sequences (the other below min_coverage, SPEC 4), its CD
+  // B's face SSME averages 1 of its 2 sequences (the other below min_coverage, protocol 4), its CD
   // both; A has both everywhere.
   std::vector<EntryResult> results = {SampleEntry("A", "a", "sequence", 2.0, 1.0),
                                       SampleEntry("B", "b", "sequence", 1.0, 1.0)};

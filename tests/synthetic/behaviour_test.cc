@@ -1,4 +1,4 @@
-// The synthetic benchmark shows what the paper shows (issue 6.6), through the real adapters and
+// The synthetic benchmark shows what the paper shows, through the real adapters and
 // the SSME engine: per-frame jitter raises SSME_1 over the temporally smoothed entry; drift makes
 // SSME_h grow with h; the FlowFace-like tracker ranks first; a tracker whose topology has no ears
 // gets a null ("-") ears SSME; the detector failure shows up as missing frames.
@@ -25,7 +25,7 @@ struct EntryResult {
   std::vector<size_t> missing_per_sequence;
 };
 
-// Mean over sequences of SSME_h (h = 1-based) where defined, like SPEC 4.
+// Mean over sequences of SSME_h (h = 1-based) where defined, like protocol 4.
 std::optional<double> MeanSsmeH(const std::vector<SsmeRegionResult>& seqs, int h) {
   double sum = 0;
   int n = 0;
@@ -74,15 +74,15 @@ class Fixture {
     options.num_windows = num_windows;
     for (const std::string& folder : TrackerFolders()) {
       for (const MethodEntry& entry : LoadMethod((dir / "pred" / folder).string())) {
-        EntryResult& result = entries[entry.id];
-        result.category = entry.spec.category;
+        EntryResult& result = entries[entry.method.id];
+        result.category = entry.method.category;
         for (size_t s = 0; s < gt.sequences.size(); ++s) {
           const PredictionSequence pred = OpenPrediction(entry, gt, s);
           SsmeInput input;
           input.gt = gt.sequences[s].source.get();
           input.pred = pred.source.get();
-          input.width = gt.spec.width;
-          input.height = gt.spec.height;
+          input.width = gt.definition.width;
+          input.height = gt.definition.height;
           input.gt_vertex_regions = gt.topology.VertexRegionMasks();
           for (const std::string& name : gt.topology.region_names) {
             input.regions.push_back({name, entry.topology.HasRegion(name)});

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "io/dataset_json.h"
+#include "io/file_io.h"
 #include "io/mesh_io.h"
 #include "synthetic/canonical_face.h"
 
@@ -137,7 +138,7 @@ TEST_CASE("topology sizes and regions", "[synthetic]") {
   CHECK(*gt.topology.triangles == gt.triangles);
 }
 
-TEST_CASE("NoW keypoints are in SPEC 3.1 order on every topology", "[synthetic]") {
+TEST_CASE("NoW keypoints are in protocol 3.1 order on every topology", "[synthetic]") {
   for (const FaceModel& m : {BuildGtModel(), BuildBfmLikeModel(), BuildFlameLikeModel()}) {
     INFO(m.topology.name);
     REQUIRE(m.topology.keypoints7.size() == 7);

@@ -1,6 +1,6 @@
 // The generator: randomness, determinism (byte-identical trees for the same seed), the written
 // files read back through the io readers, and every tracker's native files decoded with the
-// formulas of SPEC 5 / docs/adapters.md (re-implemented here independently of the adapters)
+// formulas of protocol 5 / docs/adapters.md (re-implemented here independently of the adapters)
 // reproducing the GT keypoint projections up to the tracker's error model.
 
 #include "synthetic/generator.h"
@@ -10,9 +10,11 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/error.h"
 #include "io/dataset_json.h"
+#include "io/file_io.h"
 #include "io/krt.h"
 #include "io/mesh_io.h"
 #include "synthetic/face_model.h"
@@ -43,6 +45,22 @@ std::map<std::string, std::string> ReadTree(const std::string& root) {
 }
 
 Json ReadJson(const std::string& path) { return Json::parse(ReadFileToString(path)); }
+
+// A GT frame's world-space vertices: the head-relative .bin with its <frame>_transform.txt
+// (3 rows [R|t], X_world = R X + t) applied, parsed here independently of the GT reader.
+std::vector<Eigen::Vector3d> WorldVertices(const std::string& mesh_dir, const std::string& frame) {
+  const std::vector<Eigen::Vector3f> head = ReadMultifaceBin(mesh_dir + "/" + frame + ".bin", {});
+  std::istringstream in(ReadFileToString(mesh_dir + "/" + frame + "_transform.txt"));
+  Eigen::Matrix<double, 3, 4> pose;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) in >> pose(r, c);
+  REQUIRE(in);
+  std::vector<Eigen::Vector3d> world;
+  for (const Eigen::Vector3f& x : head) {
+    world.push_back(pose.leftCols<3>() * x.cast<double>() + pose.col(3));
+  }
+  return world;
+}
 
 Eigen::Matrix3d ToMatrix(const Json& j) {
   Eigen::Matrix3d m;
@@ -142,14 +160,14 @@ TEST_CASE("the tree reads back through the io readers", "[synthetic]") {
   const SynthConfig config = ConfigForSize("tiny");
   const std::string out = TempDir("tree");
   GenerateDataset(config, out);
-  const BenchmarkSpec spec = ReadBenchmarkJson(out + "/gt/benchmark.json");
-  CHECK(spec.width == 167);
-  CHECK(spec.height == 256);
-  CHECK(spec.topology == "synthetic_gt");
-  REQUIRE(spec.sequences.size() == 2);
+  const BenchmarkSpec definition = ReadBenchmarkJson(out + "/gt/benchmark.json");
+  CHECK(definition.width == 167);
+  CHECK(definition.height == 256);
+  CHECK(definition.topology == "synthetic_gt");
+  REQUIRE(definition.sequences.size() == 2);
   const FaceModel gt = BuildGtModel();
   const Rig rig = MultifaceRig(config.scale);
-  for (const SequenceSpec& s : spec.sequences) {
+  for (const SequenceSpec& s : definition.sequences) {
     INFO(s.id);
     CHECK(s.frames.size() == 12);
     const std::vector<KrtCamera> krt = ReadKrt(out + "/gt/" + s.subject + "/KRT");
@@ -162,12 +180,29 @@ TEST_CASE("the tree reads back through the io readers", "[synthetic]") {
                 .norm() < 1e-9);
       CHECK(krt[i].camera.distortion.coeffs == rig.cameras[i].camera.distortion.coeffs);
     }
+    // Head-relative meshes with the head pose beside them (Multiface's layout): rotations that
+    // move from frame to frame, and the head-relative shape staying near the canonical face.
+    const std::string mesh_dir = out + "/gt/" + s.subject + "/tracked_mesh/" + s.segment;
+    Eigen::Vector3d first_translation = Eigen::Vector3d::Zero();
+    double moved = 0;
     for (const std::string& f : s.frames) {
-      const auto v = ReadMultifaceBin(
-          out + "/gt/" + s.subject + "/tracked_mesh/" + s.segment + "/" + f + ".bin",
-          gt.topology.num_vertices);
+      const auto v = ReadMultifaceBin(mesh_dir + "/" + f + ".bin", gt.topology.num_vertices);
       CHECK(v.size() == gt.rest.size());
+      std::istringstream in(ReadFileToString(mesh_dir + "/" + f + "_transform.txt"));
+      Eigen::Matrix<double, 3, 4> pose;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) in >> pose(r, c);
+      REQUIRE(in);
+      const Eigen::Matrix3d R = pose.leftCols<3>();
+      CHECK((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-12);
+      CHECK(R.determinant() > 0);
+      if (f == s.frames.front()) first_translation = pose.col(3);
+      moved = std::max(moved, (pose.col(3) - first_translation).norm());
+      // The subnasale within a few mm of its rest position (identity and expressions only).
+      const uint32_t subnasale = kKeypointVertices[4];
+      CHECK((v[subnasale].cast<double>() - gt.rest[subnasale]).norm() < 15);
     }
+    CHECK(moved > 0.5);  // mm: the head moves, in the transforms
   }
   for (const std::string& folder : TrackerFolders()) {
     const MethodSpec m = ReadMethodJson(out + "/pred/" + folder + "/method.json");
@@ -175,7 +210,7 @@ TEST_CASE("the tree reads back through the io readers", "[synthetic]") {
     CHECK((m.topology == "synthetic_bfm_like" || m.topology == "synthetic_flame_like"));
   }
   const CamerasFile cams =
-      ReadCamerasJson(out + "/pred/flowface_like/" + spec.sequences[0].id + "/cameras.json");
+      ReadCamerasJson(out + "/pred/flowface_like/" + definition.sequences[0].id + "/cameras.json");
   REQUIRE(cams.camera.has_value());
   CHECK(cams.width == 167);
 }
@@ -249,7 +284,7 @@ TEST_CASE("native files reproduce the GT keypoint projections", "[synthetic]") {
   const SynthConfig config = ConfigForSize("tiny");  // 1/8 resolution: fx about 875 px
   const std::string out = TempDir("native");
   GenerateDataset(config, out);
-  const BenchmarkSpec spec = ReadBenchmarkJson(out + "/gt/benchmark.json");
+  const BenchmarkSpec definition = ReadBenchmarkJson(out + "/gt/benchmark.json");
   const FaceModel gt = BuildGtModel();
   // Mean keypoint error bounds (pixels at 1/8 resolution) implied by the error models: rotation
   // jitter of about 1 degree and translations of 1-2 mm move points by about 1-2 px here.
@@ -261,7 +296,7 @@ TEST_CASE("native files reproduce the GT keypoint projections", "[synthetic]") {
     const Json method = ReadJson(dir + "/method.json");
     double sum = 0;
     int count = 0;
-    for (const SequenceSpec& s : spec.sequences) {
+    for (const SequenceSpec& s : definition.sequences) {
       const auto krt = ReadKrt(out + "/gt/" + s.subject + "/KRT");
       const PinholeCamera* cam = nullptr;
       for (const auto& k : krt) {
@@ -269,13 +304,13 @@ TEST_CASE("native files reproduce the GT keypoint projections", "[synthetic]") {
       }
       REQUIRE(cam);
       for (const std::string& f : s.frames) {
-        const Decoded d = DecodeKeypoints(dir, method, s.id, f, spec.height);
+        const Decoded d = DecodeKeypoints(dir, method, s.id, f, definition.height);
         if (!d.present) continue;
-        const auto v = ReadMultifaceBin(
-            out + "/gt/" + s.subject + "/tracked_mesh/" + s.segment + "/" + f + ".bin", {});
+        const std::vector<Eigen::Vector3d> v =
+            WorldVertices(out + "/gt/" + s.subject + "/tracked_mesh/" + s.segment, f);
         for (int k = 0; k < 7; ++k) {
           Eigen::Vector2d g;
-          REQUIRE(cam->Project(v[kKeypointVertices[k]].cast<double>(), &g));
+          REQUIRE(cam->Project(v[kKeypointVertices[k]], &g));
           sum += (d.pixels[k] - g).norm();
           ++count;
         }
@@ -299,15 +334,15 @@ TEST_CASE("a detector failure leaves frames missing for the DECA-like tracker on
   config.num_sequences = 2;  // the second has the head turn away from its side camera
   const std::string out = TempDir("missing");
   GenerateDataset(config, out);
-  const BenchmarkSpec spec = ReadBenchmarkJson(out + "/gt/benchmark.json");
+  const BenchmarkSpec definition = ReadBenchmarkJson(out + "/gt/benchmark.json");
   for (const std::string& folder : TrackerFolders()) {
-    for (size_t s = 0; s < spec.sequences.size(); ++s) {
+    for (size_t s = 0; s < definition.sequences.size(); ++s) {
       int present = 0;
       for (const auto& e : fs::directory_iterator(out + "/pred/" + folder + "/" +
-                                                  spec.sequences[s].id + "/meshes")) {
+                                                  definition.sequences[s].id + "/meshes")) {
         present += e.is_regular_file();
       }
-      INFO(folder << " " << spec.sequences[s].id);
+      INFO(folder << " " << definition.sequences[s].id);
       if (folder == "deca_like" && s == 1) {
         CHECK(present < config.num_frames);
         CHECK(present > config.num_frames / 2);

@@ -1,0 +1,4 @@
+ssme_add_unit_tests(benchmark DEPS ssme_benchmark UNITS aggregate_test progress_test result_codec_test)
+# The view directions of the synthetic rig's cameras (synthetic/rig.h).
+ssme_add_test(benchmark_statistics_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/statistics_test.cc
+              DEPS ssme_benchmark ssme_synthetic)
