@@ -713,6 +713,37 @@ SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int th
   return result;
 }
 
+std::string FailuresPath(const std::string& out_dir) {
+  return (fs::path(out_dir) / "failures.json").string();
+}
+
+namespace {
+
+// <out>/failures.json ("ssme-failures/1", protocol 6.8) while a run has failed pairs; removed by
+// a run without any, so it never describes an earlier run.
+void WriteFailures(const std::string& out_dir, const std::vector<PairFailure>& failures) {
+  const std::string path = FailuresPath(out_dir);
+  if (failures.empty()) {
+    std::error_code ec;
+    fs::remove(path, ec);
+    return;
+  }
+  ordered_json json;
+  json["schema"] = "ssme-failures/1";
+  json["failures"] = ordered_json::array();
+  for (const PairFailure& failure : failures) {
+    ordered_json item;
+    item["entry"] = failure.entry_id;
+    item["method"] = failure.method_name;
+    item["sequence"] = failure.sequence_id;
+    item["problem"] = failure.problem;
+    json["failures"].push_back(std::move(item));
+  }
+  WriteFileAtomic(path, DumpJson(json, 1));
+}
+
+}  // namespace
+
 EvaluateStats EvaluatePairs(const RunPlan& plan, const RunOptions& options,
                             std::ostream& progress_stream) {
   if (options.threads > 0) omp_set_num_threads(options.threads);
@@ -754,7 +785,15 @@ EvaluateStats EvaluatePairs(const RunPlan& plan, const RunOptions& options,
       record.key = pair.key;
       record.entry_id = method.id;
       record.sequence_id = sequence_id;
-      record.result = EvaluatePair(plan, pair, options.threads, options.exports, options.out_dir);
+      // A pair whose inputs fail does not stop the others (protocol 6.8): it gets no record, so
+      // the run cannot be assembled, and a fixed rerun evaluates only it.
+      try {
+        record.result = EvaluatePair(plan, pair, options.threads, options.exports, options.out_dir);
+      } catch (const InputError& e) {
+        stats.failures.push_back({method.id, method.name, sequence_id, e.what()});
+        progress.Finish(label, static_cast<double>(pair.num_frames), false);
+        continue;
+      }
       WriteCacheRecord(path, record, plan.region_names);
       ++stats.computed;
     } else {
@@ -763,7 +802,24 @@ EvaluateStats EvaluatePairs(const RunPlan& plan, const RunOptions& options,
     progress.Finish(label, static_cast<double>(pair.num_frames), cached);
   }
   progress.Done();
+  WriteFailures(options.out_dir, stats.failures);
   return stats;
+}
+
+std::string PairFailure::Line() const {
+  return fmt::format("entry {} (method \"{}\"), sequence {}: {}", entry_id, method_name,
+                     sequence_id, problem);
+}
+
+InputErrors PairFailuresError(const std::vector<PairFailure>& failures, size_t pairs,
+                              const std::string& out_dir) {
+  std::vector<std::string> lines;
+  for (const PairFailure& failure : failures) lines.push_back(failure.Line());
+  return InputErrors(
+      fmt::format("{} of {} pairs failed (listed in {}); the other pairs are evaluated and "
+                  "cached, no results were written: fix the inputs and run again",
+                  failures.size(), pairs, FailuresPath(out_dir)),
+      std::move(lines));
 }
 
 std::vector<EntryResult> AssembleResults(const std::vector<std::string>& out_dirs) {

@@ -20,6 +20,7 @@
 #include "adapters/ground_truth.h"
 #include "adapters/prediction.h"
 #include "benchmark/results.h"
+#include "core/error.h"
 
 namespace ssme {
 
@@ -106,13 +107,32 @@ SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int th
 std::vector<std::string> ExportFiles(const RunPlan& plan, const PlannedPair& pair,
                                      const ExportOptions& exports);
 
-struct EvaluateStats {
-  size_t computed = 0, cached = 0;
+// A pair whose evaluation met invalid input (a collapsed predicted frame, a mesh that does not
+// parse): protocol 6.8.
+struct PairFailure {
+  std::string entry_id, method_name, sequence_id;
+  std::string problem;       // the InputError's message, which names the file and frame
+  std::string Line() const;  // "entry E (method "M"), sequence S: problem"
 };
 
+struct EvaluateStats {
+  size_t computed = 0, cached = 0;
+  std::vector<PairFailure> failures;  // in pair order
+};
+
+// <out>/failures.json.
+std::string FailuresPath(const std::string& out_dir);
+
+// The InputErrors a run with failed pairs ends in: one problem per failure and a summary naming
+// FailuresPath. `pairs`: the pairs the run evaluated.
+InputErrors PairFailuresError(const std::vector<PairFailure>& failures, size_t pairs,
+                              const std::string& out_dir);
+
 // Writes the manifest, then evaluates the pairs of this shard that have no valid cache record (or
-// whose export files are missing) and writes their records and exports. Progress goes to
-// `progress` (see benchmark/progress.h).
+// whose export files are missing) and writes their records and exports. A pair whose evaluation
+// throws InputError is recorded in `failures` and the next pair evaluated; the failures are
+// written to FailuresPath (which is removed when there are none). Progress goes to `progress`
+// (see benchmark/progress.h).
 EvaluateStats EvaluatePairs(const RunPlan& plan, const RunOptions& options, std::ostream& progress);
 
 // The results of every entry from the manifests and cache records of `out_dirs` (a single run:

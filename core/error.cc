@@ -2,7 +2,23 @@
 
 #include <fmt/format.h>
 
+#include <utility>
+
 namespace ssme {
+namespace {
+
+std::string JoinLines(const std::string& summary, const std::vector<std::string>& problems) {
+  std::string text = summary;
+  for (const std::string& problem : problems) text += "\n" + problem;
+  return text;
+}
+
+}  // namespace
+
+InputErrors::InputErrors(std::string summary, std::vector<std::string> problems)
+    : InputError(JoinLines(summary, problems)),
+      summary_(std::move(summary)),
+      problems_(std::move(problems)) {}
 
 std::string PrintableMessage(std::string_view message) {
   std::string out;

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace ssme {
 
@@ -14,6 +15,20 @@ namespace ssme {
 class InputError : public std::runtime_error {
  public:
   explicit InputError(const std::string& message) : std::runtime_error(message) {}
+};
+
+// Several independent input problems found in one pass (the failed pairs of a run, protocol 6.8):
+// each problem is one line of its own; what() is the summary followed by the problems, one per
+// line.
+class InputErrors : public InputError {
+ public:
+  InputErrors(std::string summary, std::vector<std::string> problems);
+  const std::string& summary() const { return summary_; }
+  const std::vector<std::string>& problems() const { return problems_; }
+
+ private:
+  std::string summary_;
+  std::vector<std::string> problems_;
 };
 
 // A command line that cannot be carried out as given.

@@ -18,6 +18,7 @@
 #include "core/error.h"
 #include "core/thread_policy.h"
 #include "io/file_io.h"
+#include "io/output_set.h"
 #include "reports/evaluation.h"
 #include "reports/outputs.h"
 #include "reports/results_file.h"
@@ -377,11 +378,17 @@ int EvaluateFromCommandLine(int argc, char** argv) {
 
   if (prepare->parsed()) return Prepare(prepare_args);
   if (merge->parsed()) {
+    std::string lock_warning;
+    const OutputFolderLock lock(merge_out, &lock_warning);
+    std::cerr << lock_warning;
     const std::vector<EntryResult> results = AssembleResults(merge_dirs);
     PrintWritten(WriteOutputs(merge_out, results, true, output_options), merge_quiet);
     return 0;
   }
   if (leaderboard->parsed()) {
+    std::string lock_warning;
+    const OutputFolderLock lock(leaderboard_out, &lock_warning);
+    std::cerr << lock_warning;
     std::vector<EntryResult> results;
     for (const std::string& path : result_files) results.push_back(ReadResultsFile(path));
     PrintWritten(WriteOutputs(leaderboard_out, results, false, output_options), leaderboard_quiet);
@@ -435,6 +442,13 @@ int RunSsmeEval(int argc, char** argv) {
   } catch (const UsageError& e) {
     std::cerr << "ssme_eval: usage error: " << PrintableMessage(e.what()) << "\n";
     return 2;
+  } catch (const InputErrors& e) {
+    // One line per problem (protocol 6.8), then what the run did about them.
+    for (const std::string& problem : e.problems()) {
+      std::cerr << "ssme_eval: invalid input: " << PrintableMessage(problem) << "\n";
+    }
+    std::cerr << "ssme_eval: " << PrintableMessage(e.summary()) << "\n";
+    return 3;
   } catch (const InputError& e) {
     std::cerr << "ssme_eval: invalid input: " << PrintableMessage(e.what()) << "\n";
     return 3;

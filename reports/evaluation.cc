@@ -2,10 +2,16 @@
 
 #include <fmt/format.h>
 
+#include "io/output_set.h"
+
 namespace ssme {
 
 EvaluationRun RunEvaluation(const RunOptions& options, const OutputOptions& output_options,
                             std::ostream& log) {
+  // Before the first byte is written: one writer per output folder (protocol 6.7).
+  std::string lock_warning;
+  const OutputFolderLock lock(options.out_dir, &lock_warning);
+  log << lock_warning;
   const RunPlan plan = PlanRun(options);
   if (!options.quiet) {
     PrintPlan(plan, log);
@@ -18,6 +24,11 @@ EvaluationRun RunEvaluation(const RunOptions& options, const OutputOptions& outp
   if (!options.quiet) {
     log << fmt::format("{} pairs evaluated, {} taken from the cache\n", run.stats.computed,
                        run.stats.cached);
+  }
+  size_t pairs = 0;
+  for (const PlannedPair& pair : plan.pairs) pairs += pair.in_shard ? 1 : 0;
+  if (!run.stats.failures.empty()) {
+    throw PairFailuresError(run.stats.failures, pairs, options.out_dir);
   }
   if (options.shard_count > 1) return run;
   run.results = AssembleResults({options.out_dir});

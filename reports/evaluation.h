@@ -2,8 +2,9 @@
 
 // One evaluation run, `ssme_eval --gt DIR --pred DIR` (protocol 6.1), as one function shared by the
 // program and the Python package (docs/python.md), so both run the same steps on the same files:
-//   PlanRun; PrintPlan (unless quiet); EvaluatePairs (the shard's pairs, through the cache);
-//   "N pairs evaluated, M taken from the cache" (unless quiet); then, for an unsharded run,
+//   the lock of --out (protocol 6.7); PlanRun; PrintPlan (unless quiet); EvaluatePairs (the shard's pairs, through the cache);
+//   "N pairs evaluated, M taken from the cache" (unless quiet); InputErrors if a pair failed
+//   (protocol 6.8: nothing is assembled or written then); then, for an unsharded run,
 //   AssembleResults of --out and WriteOutputs (results files, error maps, leaderboard, tables,
 //   report). A shard (shard_count > 1) stops after its cache records (merge them with
 //   `ssme_eval merge`).

@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <filesystem>
 #include <optional>
+#include <set>
 
 #include "benchmark/result_codec.h"
 #include "core/error.h"
 #include "io/dataset_json.h"
 #include "io/file_io.h"
+#include "io/output_set.h"
 #include "reports/html_report.h"
 #include "reports/leaderboard.h"
 #include "reports/results_file.h"
@@ -62,6 +64,7 @@ std::vector<EntryResult> ReadRun(const std::string& path) {
   const fs::path board_path = folder ? dir / "leaderboard.json" : fs::path(path);
   std::vector<EntryResult> results;
   if (const std::optional<ordered_json> board = LeaderboardAt(board_path)) {
+    CheckCurrentOutput(board_path.string());
     try {
       for (const ordered_json& entry : board->at("entries")) {
         results.push_back(ReadResultsFile((dir / entry.at("results").get<std::string>()).string()));
@@ -112,39 +115,69 @@ std::string CompareRunFiles(const std::vector<std::string>& a, const std::vector
   return RunComparisonText(comparison);
 }
 
+namespace {
+
+// The places of a set that WriteOutputs owns (io/output_set.h): a run or merge owns its results
+// and error maps too; a leaderboard rebuild only the boards, the report and its figures.
+std::vector<std::string> SweptPlaces(bool write_results) {
+  std::vector<std::string> places = {"leaderboard.json", "leaderboard.md", "leaderboard.tex",
+                                     "report.html", "figures/"};
+  if (write_results) {
+    places.push_back("results/");
+    places.push_back("error_maps/");
+  }
+  return places;
+}
+
+}  // namespace
+
 OutputFiles WriteOutputs(const std::string& out_dir, const std::vector<EntryResult>& results,
                          bool write_results, const OutputOptions& options) {
   namespace fs = std::filesystem;
-  const fs::path out(out_dir);
+  // A leaderboard rebuild into the folder its results came from keeps them (and their maps) as
+  // members of the new set.
+  std::set<std::string> kept_entries;
+  if (!write_results) {
+    std::error_code ec;
+    for (const EntryResult& entry : results) {
+      const fs::path file(entry.source);
+      if (file.parent_path().filename() == "results" &&
+          fs::equivalent(file.parent_path().parent_path(), out_dir, ec)) {
+        kept_entries.insert(file.stem().string());
+      }
+    }
+  }
+  OutputSetWriter set(out_dir, SweptPlaces(write_results), [&](const std::string& path) {
+    for (const std::string& id : kept_entries) {
+      if (path == "results/" + id + ".json" || path.starts_with("error_maps/" + id + "/")) {
+        return true;
+      }
+    }
+    return false;
+  });
   OutputFiles files;
   if (write_results) {
     for (const EntryResult& entry : results) {
       for (const SequenceResult& sequence : entry.sequences) {
         for (const ErrorMapImage& map : sequence.error_maps) {
-          if (!map.png.empty()) WriteFileAtomic((out / map.file).string(), map.png);
+          if (!map.png.empty()) set.Stage(map.file, map.png);
         }
       }
-      const std::string path = (out / "results" / (entry.method.id + ".json")).string();
-      WriteFileAtomic(path, DumpJson(ResultsJson(entry), 1));
-      files.results.push_back(path);
+      files.results.push_back(
+          set.Stage("results/" + entry.method.id + ".json", DumpJson(ResultsJson(entry), 1)));
     }
   }
   const Leaderboard board = BuildLeaderboard(results);
-  files.leaderboard = (out / "leaderboard.json").string();
-  WriteFileAtomic(files.leaderboard, DumpJson(LeaderboardJson(board), 1));
-  files.markdown = (out / "leaderboard.md").string();
+  files.leaderboard = set.Stage("leaderboard.json", DumpJson(LeaderboardJson(board), 1));
   const TableOptions table_options{options.table_intervals};
-  WriteFileAtomic(files.markdown, MarkdownTable(board, table_options));
-  files.latex = (out / "leaderboard.tex").string();
-  WriteFileAtomic(files.latex, LatexTable(board, table_options));
+  files.markdown = set.Stage("leaderboard.md", MarkdownTable(board, table_options));
+  files.latex = set.Stage("leaderboard.tex", LatexTable(board, table_options));
   const HtmlReportFiles report = BuildHtmlReport(board);
   for (const ReportFile& figure : report.figures) {
-    const std::string path = (out / figure.path).string();
-    WriteFileAtomic(path, figure.content);
-    files.figures.push_back(path);
+    files.figures.push_back(set.Stage(figure.path, figure.content));
   }
-  files.html = (out / "report.html").string();
-  WriteFileAtomic(files.html, report.html);
+  files.html = set.Stage("report.html", report.html);
+  set.Publish();
   files.terminal_table = TerminalTable(board);
   return files;
 }

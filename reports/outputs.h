@@ -1,7 +1,7 @@
 #pragma once
 
-// Everything a run (or merge, or leaderboard rebuild) writes into --out, each file atomically
-// (io/file_io.h):
+// Everything a run (or merge, or leaderboard rebuild) writes into --out, published together as
+// one output set (io/output_set.h, protocol 6.6) listed in output_set.json:
 //   results/<entry id>.json     ssme-results/1 (only with write_results)
 //   error_maps/<entry>/<sequence>_<frame>.png   (only with write_results)
 //   leaderboard.json            ssme-leaderboard/1
@@ -10,7 +10,9 @@
 //   figures/table2.svg, figures/ssme_h_<region>.svg, figures/maps/<sequence>.svg   its figures
 // and the comparison files of `ssme_eval compare` (CompareResultsFiles, CompareRunFiles).
 // JSON files are dumped with 1-space indentation and a final newline; the same results give the
-// same bytes.
+// same bytes. A run or merge replaces the whole previous set (results of entries it does not have
+// are deleted); a leaderboard rebuild (write_results false) replaces the boards, report and
+// figures, and keeps as members the results files it read from out_dir/results/.
 
 #include <string>
 #include <vector>

@@ -8,6 +8,7 @@
 #include "io/dataset_json.h"
 #include "io/error_export.h"
 #include "io/file_io.h"
+#include "io/output_set.h"
 #include "reports/figures.h"
 #include "reports/statistics_json.h"
 
@@ -93,6 +94,7 @@ EntryResult ParseResultsJson(const ordered_json& json, const std::string& source
 }
 
 EntryResult ReadResultsFile(const std::string& path) {
+  CheckCurrentOutput(path);  // protocol 6.6: never a file of an earlier or unfinished run
   const ordered_json json = ReadJsonFile(path, kMaxOutputJsonBytes);
   EntryResult result = ParseResultsJson(json, path);
   result.source = path;

@@ -43,6 +43,8 @@ EntryResult ParseResultsJson(const ordered_json& json, const std::string& source
 // Reads a results file and the error-map PNGs it references (paths relative to the output folder,
 // the parent of the file's results/ folder; a PNG that cannot be read is left empty), with each
 // map's GT render and face box from that folder's figures/gt/ when the report left one there.
+// InputError when the file lies in an output folder whose current output set does not hold it
+// (CheckCurrentOutput, protocol 6.6).
 EntryResult ReadResultsFile(const std::string& path);
 
 }  // namespace ssme

@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
@@ -15,6 +16,7 @@
 #include "adapters/prediction.h"
 #include "benchmark/result_codec.h"
 #include "core/error.h"
+#include "io/output_set.h"
 #include "python/src/bindings.h"
 #include "reports/evaluation.h"
 #include "reports/leaderboard.h"
@@ -233,6 +235,24 @@ py::dict TableLayoutOf(const std::vector<std::string>& texts) {
   return py::dict("columns"_a = columns, "rows"_a = rows, "partial_note"_a = kPartialNote);
 }
 
+// The results/*.json members of out_dir's current output set; InputError when it has none.
+std::vector<std::string> OutputSetResults(const std::string& out_dir) {
+  const auto set = ReadOutputSet(out_dir);
+  if (!set) {
+    throw InputError(fmt::format(
+        "{}: holds no complete output set ({} is missing: not an ssme_eval output folder, or its "
+        "last run failed, was stopped or is still running)",
+        out_dir, kOutputSetFile));
+  }
+  std::vector<std::string> files;
+  for (const OutputSetFile& file : *set) {
+    if (file.path.starts_with("results/") && file.path.ends_with(".json")) {
+      files.push_back((std::filesystem::path(out_dir) / file.path).string());
+    }
+  }
+  return files;
+}
+
 }  // namespace
 
 void BindData(py::module_& m) {
@@ -256,6 +276,11 @@ void BindData(py::module_& m) {
   m.def("evaluate_run", &EvaluateRun, "gt_dir"_a, "pred_dir"_a, "out_dir"_a, "config"_a,
         "threads"_a, "shard"_a, "quiet"_a, "table_intervals"_a,
         "The ssme_eval run (reports/evaluation.h); called by ssme.evaluate.");
+  m.def("check_current_output", &CheckCurrentOutput, "file"_a,
+        "InputError unless the file is a member of its output folder's current output set "
+        "(protocol 6.6).");
+  m.def("output_set_results", &OutputSetResults, "out_dir"_a,
+        "The results files of an output folder's current set (protocol 6.6).");
   m.def("leaderboard_json", &LeaderboardText, "results"_a,
         "leaderboard.json (protocol 5.16) of results texts.");
   m.def("results_table", &ResultsTable, "results"_a, "latex"_a, "intervals"_a,

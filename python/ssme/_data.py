@@ -163,8 +163,10 @@ def evaluate(gt_dir, pred_dir, out_dir="ssme_out", windows=30, stride=1, min_cov
 
 
 def read_results(source):
-    """Results dicts (protocol 5.15) from an output folder (its results/*.json), a results file,
-    a list of files or dicts, or the dict ssme.evaluate returns."""
+    """Results dicts (protocol 5.15) from an output folder (the results/*.json of its current
+    output set, protocol 6.6), a results file, a list of files or dicts, or the dict
+    ssme.evaluate returns. A results file inside an output folder must be a member of its
+    current set (ssme.InputError otherwise)."""
     if isinstance(source, dict):
         if "results" in source and isinstance(source["results"], dict):
             return list(source["results"].values())
@@ -172,14 +174,19 @@ def read_results(source):
     if isinstance(source, (str, os.PathLike)):
         path = pathlib.Path(source)
         if path.is_dir():
-            files = sorted((path / "results").glob("*.json"))
+            # The members of the folder's current output set only (protocol 6.6).
+            files = [pathlib.Path(f) for f in _ssme.output_set_results(os.fspath(path))]
             if not files:
-                raise _ssme.InputError(f"{path}: no results/*.json (not an ssme_eval output "
-                                       "folder?)")
+                raise _ssme.InputError(f"{path}: its output set has no results/*.json")
             return [json.loads(f.read_text()) for f in files]
-        return [json.loads(path.read_text())]
-    return [item if isinstance(item, dict) else json.loads(pathlib.Path(item).read_text())
+        return [_read_results_file(path)]
+    return [item if isinstance(item, dict) else _read_results_file(pathlib.Path(item))
             for item in source]
+
+
+def _read_results_file(path):
+    _ssme.check_current_output(os.fspath(path))
+    return json.loads(pathlib.Path(path).read_text())
 
 
 def _texts(results):

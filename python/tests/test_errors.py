@@ -3,6 +3,7 @@ InputError is ssme.InputError, a ValueError with the message ssme_eval prints.""
 
 import re
 import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -146,19 +147,32 @@ def test_bad_prediction_file_gives_the_cli_message(tiny_data, tmp_path, ssme_eva
     vertex_line = next(i for i, line in enumerate(text) if line.startswith("v "))
     text[vertex_line] = "v 1.0 nan-ish 2.0"
     mesh.write_text("\n".join(text) + "\n")
-    code, cli_message = run_cli(ssme_eval_exe, "--gt", gt_dir, "--pred", method, "--out",
-                                tmp_path / "out", "--quiet")
-    assert code == 3
-    message = cli_message[len("ssme_eval: invalid input: "):]
+    process = subprocess.run([str(ssme_eval_exe), "--gt", str(gt_dir), "--pred", str(method),
+                              "--out", str(tmp_path / "out"), "--quiet"], capture_output=True,
+                             text=True)
+    assert process.returncode == 3
+    # The pair fails, the other sequence's pair is evaluated (protocol 6.8): one line for the
+    # failed pair, then the summary.
+    failed, summary = process.stderr.strip().splitlines()
+    sequence = mesh.parent.parent.name
+    prefix = (f'ssme_eval: invalid input: entry flowface_like (method "FlowFace-like"), '
+              f"sequence {sequence}: ")
+    assert failed.startswith(prefix)
+    message = failed[len(prefix):]
     assert message.startswith(f"{mesh}:{vertex_line + 1}")
+    assert summary.startswith("ssme_eval: 1 of 2 pairs failed")
     gt = ssme.load_gt(gt_dir)
     with pytest.raises(ssme.InputError) as error:
         ssme.load_prediction(method, gt)
     assert str(error.value) == message
+    with pytest.raises(ssme.InputError) as error:
+        ssme.evaluate(gt_dir, method, tmp_path / "out_py", quiet=True)
+    assert str(error.value).splitlines() == [summary[len("ssme_eval: "):].replace(
+        str(tmp_path / "out"), str(tmp_path / "out_py")), failed[len("ssme_eval: invalid input: "):]]
     with pytest.raises(ValueError, match="no smoothed entry"):
         ssme.load_prediction(method, gt, smoothed=True)
-    with pytest.raises(ssme.InputError, match=r"no results/\*\.json"):
-        ssme.read_results(tmp_path)
+    with pytest.raises(ssme.InputError, match="holds no complete output set"):
+        ssme.read_results(tmp_path / "out")
     with pytest.raises(ssme.UsageError, match="--windows must be at least 1"):
         ssme.evaluate(gt_dir, method, tmp_path / "out_py", windows=0, quiet=True)
     with pytest.raises(ssme.UsageError, match="--shard must be i/N"):

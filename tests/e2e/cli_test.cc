@@ -695,6 +695,8 @@ TEST_CASE("Statistics: --ci adds intervals to the tables only; compare pairs two
     if (name == "leaderboard.md" || name == "leaderboard.tex") {
       CHECK(with_ci.at(name) != bytes);
       CHECK(with_ci.at(name).find("bootstrap percentile interval") != std::string::npos);
+    } else if (name == "output_set.json") {
+      CHECK(with_ci.at(name) != bytes);  // it lists the tables' sizes (protocol 6.6)
     } else {
       CHECK(with_ci.at(name) == bytes);
     }

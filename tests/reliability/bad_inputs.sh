@@ -4,7 +4,8 @@
 # synthetic "tiny" subset (GT + the perspective-adapter tracker "flowface_like"). For every case:
 #   - the exit code is the documented one (docs/reliability.md): 0, or 3 for invalid input;
 #   - never a crash (exit >= 128, a signal) or a hang (timeout 60 s -> exit 124);
-#   - a failed run prints exactly one line on stderr (--quiet), naming the offending file;
+#   - a failed run prints exactly one line on stderr (--quiet), naming the offending file, or, when
+#     pairs failed during the evaluation, one line per failed pair and a summary line;
 #   - a failed run writes no results/*.json and no leaderboard.json;
 #   - nothing is written outside --out (the case folder holds only gt/, pred/, out/, stderr.txt).
 set -uo pipefail
@@ -58,10 +59,10 @@ expect() {
   shift 2
   cases=$((cases + 1))
   local start=$SECONDS
-  # Few windows, a coarse grid and CD on every 4th frame: the cases test input handling, and the
-  # suite also runs under ASan in CI.
+  # Few windows, a coarse grid and CD on every 4th frame (CD_EVERY=k before the call for another
+  # step): the cases test input handling, and the suite also runs under ASan in CI.
   timeout 60 "$EVAL" --quiet --gt "$G" --pred "$C/pred" --out "$C/out" --windows 3 --stride 2 \
-    --cd-every 4 "$@" 2>"$C/stderr.txt"
+    --cd-every "${CD_EVERY:-4}" "$@" 2>"$C/stderr.txt"
   local rc=$?
   local took=$((SECONDS - start))
   local message
@@ -74,7 +75,17 @@ expect() {
     fail "exit $rc, expected $code: $message"
   fi
   if [ $rc -ne 0 ]; then
-    [ "$(wc -l <"$C/stderr.txt")" -eq 1 ] || fail "expected a one-line message, got: $message"
+    # One line; or, when pairs failed during evaluation (protocol 6.8), one line per failed pair
+    # and the summary.
+    local lines
+    lines=$(wc -l <"$C/stderr.txt")
+    if tail -1 "$C/stderr.txt" | grep -qE '^ssme_eval: [0-9]+ of [0-9]+ pairs failed \(listed in '; then
+      [ "$(grep -c '^ssme_eval: invalid input: entry ' "$C/stderr.txt")" -eq $((lines - 1)) ] ||
+        fail "expected one line per failed pair and a summary, got: $message"
+      [ -s "$C/out/failures.json" ] || fail "failed pairs but no failures.json"
+    else
+      [ "$lines" -eq 1 ] || fail "expected a one-line message, got: $message"
+    fi
     grep -qF -- "$pattern" "$C/stderr.txt" || fail "message does not name '$pattern': $message"
     if ls "$C/out/results/"*.json >/dev/null 2>&1 || [ -e "$C/out/leaderboard.json" ]; then
       fail "a failed run wrote results/*.json or leaderboard.json"
@@ -169,9 +180,9 @@ expect 3 "cameras.json"
 
 begin temporal_sigma_underflow
 flatten_json "$M/method.json"
-sed -i -E 's/\{ *"name"/{"options": {"temporal_sigma": 1e-300}, "name"/' "$M/method.json"
+sed -i -E 's/"options": *\{\}/"options": {"temporal_sigma": 1e-300}/' "$M/method.json"
 grep -q "temporal_sigma" "$M/method.json" || fail "could not set temporal_sigma"
-expect 3 "temporal_sigma"
+expect 3 "options.temporal_sigma = 1e-300"
 
 # ---- Frames ----
 begin empty_sequence
@@ -388,6 +399,52 @@ expect 3 "KRT"
 begin sparse_2g_benchmark_json
 truncate -s 2G "$G/benchmark.json"
 expect 3 "benchmark.json"
+
+# ---- Time and memory bounded for any accepted input (protocol 3.6, 6.5) ----
+# One predicted vertex 1e30 mm away in every frame: valid (a poor result), and each frame's CD
+# costs what a clean one does, whatever the distance (the suite's 60 s timeout fails a radius
+# that grows with the bounding box).
+begin far_vertex_1e30
+for obj in "$M"/*/meshes/*.obj; do
+  sed -i '0,/^v /s/^v .*/v 1e30 -1e30 1e30/' "$obj"
+done
+CD_EVERY=1 expect 0 ""
+
+# 15 MB of empty arrays as cameras.json (under its 16 MiB size limit): a parsed DOM of some 30
+# bytes per byte of text would need about 450 MB; refused while it is read.
+begin cameras_json_container_bomb
+{
+  printf '{"frames": ['
+  yes '[],' | head -n 5000000 | tr -d '\n'
+  printf '[]]}'
+} >"$M/$SEQ/cameras.json"
+expect 3 "cameras.json"
+
+begin benchmark_json_nul
+printf '\0{"bytes": "after a NUL"}' >>"$G/benchmark.json"
+expect 3 "benchmark.json"
+
+# ---- Names (protocol 5.7) ----
+begin method_name_backslash
+sed -i -E 's/"name": *"[^"]*"/"name": "a\\\\b"/' "$M/method.json"
+grep -qF '"a\\b"' "$M/method.json" || fail "could not set the name"
+expect 3 "method.json"
+
+begin method_name_empty
+sed -i -E 's/"name": *"[^"]*"/"name": ""/' "$M/method.json"
+expect 3 "method.json"
+
+begin method_name_newline
+sed -i -E 's/"name": *"[^"]*"/"name": "two\\nlines\\u001b[31m"/' "$M/method.json"
+expect 3 "method.json"
+
+# ---- One bad pair does not sink the run (protocol 6.8) ----
+# A collapsed predicted frame: its pair fails (CD cannot align it), the other sequence's pair is
+# evaluated; one line for the failed pair naming the frame, a summary, exit 3.
+begin collapsed_prediction_frame
+awk '/^v /{print "v 1 2 3"; next} {print}' "$POBJ" >"$POBJ.tmp" && mv "$POBJ.tmp" "$POBJ"
+CD_EVERY=1 expect 3 "sequence $SEQ: frame $FRAME"
+ls "$C/out/cache/flowface_like/"*.json >/dev/null 2>&1 || fail "the other pair was not cached"
 
 echo "bad_inputs: $cases cases, $failures failures" >&2
 [ $failures -eq 0 ]

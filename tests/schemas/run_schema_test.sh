@@ -5,7 +5,8 @@
 # (results/, leaderboard.json, cache/ with error maps embedded), rebuilds a leaderboard from the
 # results (`ssme_eval leaderboard`), compares two entries (`ssme_eval compare --out`) and two runs
 # (one of a --sequences selection; the first with --export-maps sidecars), prepares
-# the benchmark.json of the tiny Multiface-shaped tree (`ssme_eval prepare`), then runs
+# the benchmark.json of the tiny Multiface-shaped tree (`ssme_eval prepare`), fails a run on a
+# collapsed predicted frame (failures.json), then runs
 # validate_schemas.py over all of it and the repo's regions/. The interpreter is $SSME_PYTHON3
 # (default: Debian's /usr/bin/python3). Exit 77 (a
 # skip) when python3-jsonschema is not installed.
@@ -62,8 +63,21 @@ if "$eval" --help 2>/dev/null | grep -q 'compare RUN_A RUN_B'; then
     > /dev/null
 fi
 
+# A run with a failed pair (a collapsed predicted frame) writes failures.json (protocol 6.8).
+mkdir -p "$work/pred_failed"
+cp -r "$work/data/pred/flowface_like" "$work/pred_failed/"
+obj=$(ls "$work"/pred_failed/flowface_like/*/meshes/*.obj | head -1)
+awk '/^v /{print "v 1 2 3"; next} {print}' "$obj" >"$obj.tmp" && mv "$obj.tmp" "$obj"
+rc=0
+"$eval" --gt "$work/data/gt" --pred "$work/pred_failed" --out "$work/out_failed" --windows 2 \
+  --cd-every 1 --quiet 2>/dev/null || rc=$?
+if [[ $rc -ne 3 || ! -f $work/out_failed/failures.json ]]; then
+  echo "run_schema_test: a run with a collapsed frame exited $rc without failures.json" >&2
+  exit 1
+fi
+
 exec "$python" "$here/validate_schemas.py" --schemas "$schemas" --shipped "$repo/regions" \
   --tree "$work/data/gt" --tree "$work/data/pred" --tree "$work/out" \
   --tree "$work/leaderboard_only" --tree "$work/multiface" --tree "$work/regions" \
   $([ -d "$work/out_b" ] && echo --tree "$work/out_b") \
-  --tree "$repo/regions"
+  --tree "$repo/regions" --tree "$work/out_failed"

@@ -10,6 +10,7 @@ Every *.json file under each --tree is given a schema by its name and place:
     run_comparison.json -> run_comparison (ssme_eval compare RUN_A RUN_B --out)
     */results/*.json -> results        */exports/<entry>/*.json -> error_map (--export-maps)
     */cache/manifest.json -> manifest  */cache/<entry>/<sequence>.json -> cache
+    output_set.json -> output_set      failures.json -> failures
     */regions/*.json -> topology
 and every file a benchmark.json or method.json names as "topology" (resolved as the reader does:
 relative to that file's folder, else a descriptor in --shipped, the shipped regions/ folder) is a
@@ -48,7 +49,8 @@ except ImportError as error:  # pragma: no cover
     sys.exit(77)
 
 KINDS = ("benchmark", "method", "cameras", "cams", "mpt", "hrn", "topology", "results",
-         "leaderboard", "manifest", "cache", "comparison", "run_comparison", "error_map")
+         "leaderboard", "manifest", "cache", "comparison", "run_comparison", "error_map",
+         "output_set", "failures")
 # Read by ReadJsonFile (io/dataset_json.cc): nesting and size limits apply.
 INPUT_KINDS = {"benchmark", "method", "cameras", "cams", "mpt", "hrn", "topology"}
 BY_NAME = {
@@ -58,6 +60,8 @@ BY_NAME = {
     "cams.json": "cams",
     "tracker.json": "mpt",
     "hrn_cams.json": "hrn",
+    "output_set.json": "output_set",
+    "failures.json": "failures",
     "leaderboard.json": "leaderboard",
     "comparison.json": "comparison",
     "run_comparison.json": "run_comparison",
@@ -468,6 +472,12 @@ def _examples():
                     "sequences": [sequence]},
         "cache": {"schema": "ssme-cache/1", "key": "0123456789abcdef", "entry": "m",
                   "sequence": "s", "result": cached},
+        "output_set": {"schema": "ssme-output-set/1",
+                       "files": [{"path": "leaderboard.json", "bytes": 10},
+                                 {"path": "results/m.json", "bytes": 0}]},
+        "failures": {"schema": "ssme-failures/1",
+                     "failures": [{"entry": "m", "method": "M", "sequence": "s",
+                                   "problem": "m/s/meshes/000.obj:3: not a number"}]},
         "manifest": {"schema": "ssme-manifest/1", "benchmark": "b", "config": config,
                      "regions": ["face"], "sequences": ["s"], "entries": [method],
                      "pairs": [{"entry": "m", "sequence": "s", "key": "0123456789abcdef"}]},
@@ -658,6 +668,12 @@ def _mutations():
         ("cache", "bad base64", _set(["result", "error_maps", 0, "png_base64"], "abc")),
         ("cache", "result without error_maps", _delete(["result", "error_maps"])),
         ("cache", "frame_step as text", _set(["result", "frame_step"], "1")),
+        ("output_set", "no files", _set(["files"], [])),
+        ("output_set", "a path leaving the folder", _set(["files", 0, "path"], "../x.json")),
+        ("output_set", "bytes as text", _set(["files", 0, "bytes"], "10")),
+        ("output_set", "a path twice", _set(["files", 1, "path"], "leaderboard.json")),
+        ("failures", "failure without problem", _delete(["failures", 0, "problem"])),
+        ("failures", "no failures", _set(["failures"], [])),
         ("manifest", "pair without key", _delete(["pairs", 0, "key"])),
         ("manifest", "entry temporal_sigma as text", _set(["entries", 0, "temporal_sigma"], "0")),
         ("leaderboard", "unknown key", _set(["entries", 0, "score"], 1)),
