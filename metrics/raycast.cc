@@ -539,51 +539,71 @@ class PairCast::Streams {
  public:
   explicit Streams(const Impl& impl);
   TileStream gt;
-  std::optional<TileStream> pred;
+  std::vector<std::unique_ptr<TileStream>> preds;  // [m], nullptr where pred_rect(m) is empty
 };
 
 struct PairCast::Impl {
-  Impl(const CastTarget& gt, const CastTarget& pred, const SampleGrid& grid, int num_threads,
-       const uint8_t* wanted)
+  Impl(const CastTarget& gt, const std::vector<CastTarget>& preds, const SampleGrid& grid,
+       int num_threads, const uint8_t* wanted)
       : grid(grid),
         gt_mesh(*gt.scene, *gt.camera, grid, gt.ray_table, num_threads),
-        gt_triangles_wanted(wanted) {
+        gt_triangles_wanted(wanted),
+        pred_meshes(preds.size()),
+        pred_rects(preds.size()) {
     gt_rect = gt_mesh.rect();
-    if (gt_rect.Empty() || pred.scene == nullptr) return;
-    pred_mesh.emplace(*pred.scene, *pred.camera, grid, pred.ray_table, num_threads);
-    SampleRect pr = pred_mesh->rect();
-    pr.a0 = std::max(pr.a0, gt_rect.a0);
-    pr.a1 = std::min(pr.a1, gt_rect.a1);
-    pr.b0 = std::max(pr.b0, gt_rect.b0);
-    pr.b1 = std::min(pr.b1, gt_rect.b1);
-    if (!pr.Empty()) pred_rect = pr;
+    if (gt_rect.Empty()) return;
+    for (size_t m = 0; m < preds.size(); ++m) {
+      const CastTarget& pred = preds[m];
+      if (pred.scene == nullptr) continue;
+      pred_meshes[m].emplace(*pred.scene, *pred.camera, grid, pred.ray_table, num_threads);
+      SampleRect pr = pred_meshes[m]->rect();
+      pr.a0 = std::max(pr.a0, gt_rect.a0);
+      pr.a1 = std::min(pr.a1, gt_rect.a1);
+      pr.b0 = std::max(pr.b0, gt_rect.b0);
+      pr.b1 = std::min(pr.b1, gt_rect.b1);
+      if (!pr.Empty()) pred_rects[m] = pr;
+    }
   }
 
   const SampleGrid& grid;
   MeshRays gt_mesh;
-  std::optional<MeshRays> pred_mesh;
   const uint8_t* gt_triangles_wanted;
-  SampleRect gt_rect, pred_rect;  // pred_rect empty: no predicted rays
+  std::vector<std::optional<MeshRays>> pred_meshes;
+  SampleRect gt_rect;
+  std::vector<SampleRect> pred_rects;  // empty: no predicted rays
 };
 
 PairCast::Streams::Streams(const Impl& impl) : gt(impl.gt_mesh, impl.grid.cols) {
-  if (!impl.pred_rect.Empty()) pred.emplace(*impl.pred_mesh, impl.grid.cols);
+  preds.resize(impl.pred_rects.size());
+  for (size_t m = 0; m < preds.size(); ++m) {
+    if (!impl.pred_rects[m].Empty()) {
+      preds[m] = std::make_unique<TileStream>(*impl.pred_meshes[m], impl.grid.cols);
+    }
+  }
 }
 
 PairCast::PairCast(const CastTarget& gt, const CastTarget& pred, const SampleGrid& grid,
                    int num_threads, const uint8_t* gt_triangles_wanted)
-    : impl_(std::make_unique<Impl>(gt, pred, grid, num_threads, gt_triangles_wanted)) {}
+    : PairCast(gt, std::vector<CastTarget>{pred}, grid, num_threads, gt_triangles_wanted) {}
+PairCast::PairCast(const CastTarget& gt, const std::vector<CastTarget>& preds,
+                   const SampleGrid& grid, int num_threads, const uint8_t* gt_triangles_wanted)
+    : impl_(std::make_unique<Impl>(gt, preds, grid, num_threads, gt_triangles_wanted)) {}
 PairCast::~PairCast() = default;
+size_t PairCast::num_predictions() const { return impl_->pred_rects.size(); }
 const SampleRect& PairCast::gt_rect() const { return impl_->gt_rect; }
-const SampleRect& PairCast::pred_rect() const { return impl_->pred_rect; }
+const SampleRect& PairCast::pred_rect(size_t m) const { return impl_->pred_rects.at(m); }
 PairCast::StreamsPtr PairCast::NewStreams() const { return StreamsPtr(new Streams(*impl_)); }
 void PairCast::StreamsDeleter::operator()(Streams* streams) const { delete streams; }
 
 void PairCast::CastRows(int row0, int row1, Streams* s, RayHit* gt_rows, RayHit* pred_rows,
                         uint64_t rays[2]) const {
+  CastRows(row0, row1, s, gt_rows, &pred_rows, rays);
+}
+
+void PairCast::CastRows(int row0, int row1, Streams* s, RayHit* gt_rows, RayHit* const* pred_rows,
+                        uint64_t* rays) const {
   const Impl& m = *impl_;
   const SampleRect& gr = m.gt_rect;
-  const SampleRect& pr = m.pred_rect;
   const size_t cols = m.grid.cols;
   auto at = [cols, row0](RayHit* rows, int a, int b) {
     return rows + static_cast<size_t>(b - row0) * cols + a;
@@ -598,17 +618,20 @@ void PairCast::CastRows(int row0, int row1, Streams* s, RayHit* gt_rows, RayHit*
       RayHit* gt_tile = at(gt_rows, ta, tb);
       s->gt.Fill(ta, tb, ea, eb, ~uint64_t{0});
       const uint64_t gt_hit = s->gt.Cast(gt_tile, &rays[0], m.gt_triangles_wanted);
-      if (!s->pred) continue;
-      // The prediction's rays only where the GT hit (protocol 2.1 compares flows there only), in
-      // the part of the tile inside the prediction's rect.
-      const int pa0 = std::max(ta, pr.a0), pa1 = std::min(ea, pr.a1);
-      const int pb0 = std::max(tb, pr.b0), pb1 = std::min(eb, pr.b1);
-      if (pa0 >= pa1 || pb0 >= pb1) continue;
-      // Bits of the tile's samples, relative to (ta, tb), shifted to the clipped corner.
-      const int shift = (pb0 - tb) * kTile + (pa0 - ta);
-      RayHit* pred_tile = at(pred_rows, pa0, pb0);
-      s->pred->Fill(pa0, pb0, pa1, pb1, gt_hit >> shift);
-      s->pred->Cast(pred_tile, &rays[1]);
+      for (size_t p = 0; p < s->preds.size(); ++p) {
+        if (!s->preds[p]) continue;
+        // The prediction's rays only where the GT hit (protocol 2.1 compares flows there only),
+        // in the part of the tile inside the prediction's rect.
+        const SampleRect& pr = m.pred_rects[p];
+        const int pa0 = std::max(ta, pr.a0), pa1 = std::min(ea, pr.a1);
+        const int pb0 = std::max(tb, pr.b0), pb1 = std::min(eb, pr.b1);
+        if (pa0 >= pa1 || pb0 >= pb1) continue;
+        // Bits of the tile's samples, relative to (ta, tb), shifted to the clipped corner.
+        const int shift = (pb0 - tb) * kTile + (pa0 - ta);
+        RayHit* pred_tile = at(pred_rows[p], pa0, pb0);
+        s->preds[p]->Fill(pa0, pb0, pa1, pb1, gt_hit >> shift);
+        s->preds[p]->Cast(pred_tile, &rays[1 + p]);
+      }
     }
   }
 }

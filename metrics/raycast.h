@@ -190,16 +190,25 @@ PairCastStats CastGtAndPrediction(const CastTarget& gt, const CastTarget& pred,
 // region (a distorted camera's RayTable may be rebuilt here, with `num_threads` threads); the
 // CastTargets' hits are not used. Then CastRows may run on several threads at once for disjoint
 // bands, each thread with its own Streams.
+//
+// Several predictions of one GT share its rays: with M prediction targets, each GT tile is cast
+// once and then each prediction's rays at the tile's samples the GT hit, in the order of `preds`.
+// Prediction m gets exactly the hits (and rays) a PairCast of the GT and prediction m alone gives:
+// the same rect, the same rays in the same packets.
 class PairCast {
  public:
   PairCast(const CastTarget& gt, const CastTarget& pred, const SampleGrid& grid, int num_threads,
            const uint8_t* gt_triangles_wanted = nullptr);
+  PairCast(const CastTarget& gt, const std::vector<CastTarget>& preds, const SampleGrid& grid,
+           int num_threads, const uint8_t* gt_triangles_wanted = nullptr);
   ~PairCast();
   PairCast(const PairCast&) = delete;
   PairCast& operator=(const PairCast&) = delete;
 
-  const SampleRect& gt_rect() const;    // as CastGtAndPrediction's
-  const SampleRect& pred_rect() const;  // as CastGtAndPrediction's (empty: no predicted rays)
+  size_t num_predictions() const;
+  const SampleRect& gt_rect() const;  // as CastGtAndPrediction's
+  // Prediction m's, as CastGtAndPrediction's (empty: no predicted rays).
+  const SampleRect& pred_rect(size_t m = 0) const;
 
   class Streams;  // one thread's ray streams
   struct StreamsDeleter {
@@ -210,9 +219,12 @@ class PairCast {
 
   // The casts of CastGtAndPrediction for the sample rows [row0, row1) of the GT rect, in 8x8
   // tiles from (gt_rect().a0, max(row0, gt_rect().b0)), with FTZ/DAZ on. Sample (a, b)'s hits
-  // are written to gt_rows[(b - row0) * grid.cols + a] and likewise pred_rows (unused if
-  // pred_rect() is empty), for a inside the rects, as CastGtAndPrediction writes them. The rays
-  // given to Embree are added to rays[0] (GT) and rays[1] (prediction).
+  // are written to gt_rows[(b - row0) * grid.cols + a] and likewise pred_rows[m] (unused if
+  // pred_rect(m) is empty), for a inside the rects, as CastGtAndPrediction writes them. The rays
+  // given to Embree are added to rays[0] (GT) and rays[1 + m] (prediction m).
+  void CastRows(int row0, int row1, Streams* streams, RayHit* gt_rows, RayHit* const* pred_rows,
+                uint64_t* rays) const;
+  // The same with one prediction.
   void CastRows(int row0, int row1, Streams* streams, RayHit* gt_rows, RayHit* pred_rows,
                 uint64_t rays[2]) const;
 

@@ -8,10 +8,15 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <exception>
 #include <limits>
+#include <memory>
 #include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "core/error.h"
 #include "metrics/raycast.h"
@@ -31,39 +36,6 @@ constexpr int kBlockRows = 8;
 // stores kLanes extra slots so a chunk never needs a scalar tail; lanes past the last window
 // are masked by their zero "present" weight.
 constexpr int kLanes = 8;
-// Runs gt() and pred() at once when two threads are allowed: the GT and prediction halves of a
-// frame's serial work (ring loads, Embree scene builds), ~8% of a 2-thread run when done one after
-// the other. FrameSource::LoadFrame may run concurrently for different sources (core/sequence.h);
-// `parallel` is false when both halves read one source. The GT half's exception wins, as when run
-// in order.
-template <class Gt, class Pred>
-void BothHalves(bool parallel, Gt&& gt, Pred&& pred) {
-  if (!parallel) {
-    gt();
-    pred();
-    return;
-  }
-  std::exception_ptr errors[2];
-#pragma omp parallel sections num_threads(2)
-  {
-#pragma omp section
-    try {
-      gt();
-    } catch (...) {
-      errors[0] = std::current_exception();
-    }
-#pragma omp section
-    try {
-      pred();
-    } catch (...) {
-      errors[1] = std::current_exception();
-    }
-  }
-  for (const std::exception_ptr& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
-}
-
 inline int PaddedWindows(int hmax) { return (hmax + kLanes) / kLanes * kLanes; }  // > hmax
 // Rings hold at least kFixedSlots slots, so for N_H <= 31 the per-coordinate stride is the
 // compile-time kFixedStride: the fused kernel then addresses the y and z rows of a vertex by
@@ -82,8 +54,11 @@ enum class ProjKind : uint8_t { kPinhole, kPinholeDistorted, kOrtho, kMixed };
 // sweep).
 class MeshRing {
  public:
-  MeshRing(const FrameSource& source, int num_slots, const char* what)
-      : source_(source), what_(what), slots_(num_slots), stride_(2 * num_slots + kLanes) {
+  MeshRing(const FrameSource& source, int num_slots, std::string what)
+      : source_(source),
+        what_(std::move(what)),
+        slots_(num_slots),
+        stride_(2 * num_slots + kLanes) {
     const auto& triangles = source.Triangles();
     for (const Triangle& tri : triangles) {
       for (uint32_t i : tri) max_index_ = std::max<int64_t>(max_index_, i);
@@ -251,7 +226,7 @@ class MeshRing {
   }
 
   const FrameSource& source_;
-  const char* what_;
+  const std::string what_;  // "GT" or the prediction's label, for messages
   const int slots_;
   const int stride_;  // per coordinate: 2 * slots_ + kLanes
   int64_t max_index_ = -1;
@@ -304,15 +279,8 @@ SSME_ALWAYS_INLINE void CompareFlows(int npad, const double* __restrict gu,
   }
 }
 
-// The fast path, over a run of pixels whose GT hits share one triangle and whose predicted hits
-// share one triangle: per chunk of kLanes windows, the 2 x 9 coordinate vectors of the two
-// triangles are loaded once for the whole run, then every pixel of the run is carried, projected,
-// compared and accumulated (msum[h] += err[h], mcount[h] += valid[h]) without going through
-// memory. One vertex load per coordinate per pixel bound the per-pixel kernel (sharing the loads
-// of one vertex for all three cut it by 18%). Written with GCC vector types, so each clone of
-// ProcessBlock gets its own width; the projections are ChunkData's, as in the general path, the
-// comparison's operations and their order are those of CompareFlows, and x_0 is lane 0 of the
-// first chunk, so the results are bit-identical to the general path.
+// kLanes doubles: one chunk of windows. Written with GCC vector types, so each clone of
+// ProcessBlock gets its own width.
 typedef double Lanes __attribute__((vector_size(kLanes * sizeof(double))));
 
 SSME_ALWAYS_INLINE Lanes LoadLanes(const double* p) {
@@ -338,24 +306,14 @@ SSME_ALWAYS_INLINE Lanes Sqrt(Lanes x) {
 // barycentric sums and |f - f'|^2 ran the stage ~7% faster on bench_ssme (AVX-512).
 SSME_ALWAYS_INLINE Lanes Fma(Lanes a, Lanes b, Lanes c) {
   Lanes r;
+#pragma GCC unroll 1
   for (int l = 0; l < kLanes; ++l) r[l] = __builtin_fma(a[l], b[l], c[l]);
   return r;
 }
 
-constexpr int kMaxRun = 16;
-
 // FrameWork::tri_regions of a GT triangle whose vertices have different region masks (masks use
 // bits 0..31).
 constexpr uint64_t kMixedRegions = uint64_t{1} << 32;
-
-// Pixels of one run: one GT triangle, one predicted triangle, one mask slot; Embree's (u, v) of
-// each mesh's hit per pixel ([0]: u, [1]: v).
-struct PixelRun {
-  uint32_t gt_prim = kNoHit, pred_prim = kNoHit;
-  int slot = -1;
-  int n = 0;
-  double gb[2][kMaxRun], pb[2][kMaxRun];
-};
 
 // One hit's carried point over one chunk of kLanes windows (slots base + chunk ...), projected by
 // a frame of kind K, for both passes. The point is X(h) = sum_k b_k V_{t+h}[tri_k], formed as
@@ -466,9 +424,10 @@ SSME_ALWAYS_INLINE void CarryAndProject(const MeshRing& ring, const Triangle& tr
   }
 }
 
-// Per block of kBlockRows sample rows: sums of |f - f'| and counts per (region, h), and the
-// coverage counts per region. Within the block, windows are first summed per distinct region
-// mask (a pixel adds its N_H values once, not once per region), then spread to the regions.
+// Per block of kBlockRows sample rows and per prediction: sums of |f - f'| and counts per
+// (region, h), and the coverage counts per region. Within the block, windows are first summed per
+// distinct region mask (a pixel adds its N_H values once, not once per region), then spread to
+// the regions.
 struct BlockPartial {
   std::vector<double> sum;      // [region * N_H + h - 1]
   std::vector<uint64_t> count;  // same
@@ -483,195 +442,378 @@ struct BlockPartial {
   }
 };
 
+// Pixels per segment of a block: the GT's carried points of a segment's pixels are computed once
+// into ThreadScratch::gt_carry, then each prediction carries its own hits of those pixels and
+// compares them against these. 64 pixels of 32 windows are 32 KiB of u, v: the buffer stays in
+// the L1 cache while every prediction reads it.
+constexpr int kSegment = 64;
+
+// One prediction's share of a thread's scratch (ThreadScratch::preds): its per-mask sums and
+// both-hit counts. Aligned to cache lines: the counts change on every pixel.
+struct alignas(64) PredictionScratch {
+  std::vector<uint64_t> mask_both;           // [mask slot]
+  std::vector<double> mask_sum, mask_count;  // [mask slot * PaddedWindows(N_H) + h]
+};
+
 // Per thread. The per-mask sums and coverage counts live here, not in the block's BlockPartial:
 // the blocks' small arrays share cache lines, and the threads work on neighbouring blocks, so
 // counting in place was false sharing on every pixel (2-thread speed-up of the stage 1.34x).
 // One per thread for the whole sequence, side by side in a vector: aligned to cache lines, so the
 // threads' vector headers (changed by push_back and resize) never share one.
 struct alignas(64) ThreadScratch {
-  std::vector<double> gu, gv, gok, pu, pv, pok, err, valid;
-  std::vector<RayHit> gt_rows, pred_rows;    // the block's hits (ProcessBlock)
-  std::vector<uint32_t> masks;               // distinct masks seen in the block
-  std::vector<uint64_t> mask_gt, mask_both;  // [mask]: coverage counts (GT hit, both hit)
-  std::vector<double> mask_sum, mask_count;  // [mask * PaddedWindows(N_H) + h]
-  // n: PaddedWindows(N_H); block_samples: the samples of one block of rows.
-  ThreadScratch(int n, size_t block_samples)
-      : gu(n),
-        gv(n),
-        gok(n),
-        pu(n),
+  // n: PaddedWindows(N_H); block_samples: the samples of one block of rows; M predictions.
+  ThreadScratch(int n, size_t block_samples, size_t num_predictions)
+      : pu(n),
         pv(n),
         pok(n),
         err(n),
         valid(n),
         gt_rows(block_samples),
-        pred_rows(block_samples) {}
+        pred_rows(num_predictions, std::vector<RayHit>(block_samples)),
+        rays(1 + num_predictions),
+        preds(num_predictions),
+        gt_carry_storage(static_cast<size_t>(kSegment) * 3 * n + kLanes) {}
+
+  // The segment's x'_{t+h}: pixel i's u, v (and ok) at gt_carry() + i * FrameWork::carry_stride
+  // + {0, npad, 2 npad} + h. 64-byte aligned, so every chunk of windows is one aligned load.
+  double* gt_carry() {
+    const auto address = reinterpret_cast<uintptr_t>(gt_carry_storage.data());
+    const uintptr_t aligned = (address + 63) & ~uintptr_t{63};
+    return gt_carry_storage.data() + (aligned - address) / sizeof(double);
+  }
+
+  std::vector<double> pu, pv, pok, err, valid;  // one pixel of the general pass
+  std::vector<RayHit> gt_rows;                  // the block's hits (ProcessBlock)
+  std::vector<std::vector<RayHit>> pred_rows;   // [m]: likewise, prediction m's
+  std::vector<uint64_t> rays;                   // [0]: GT, [1 + m]: prediction m
+  // The block's distinct region masks in the order seen, and the GT-hit counts of each: the same
+  // for every prediction, as the masks are the GT's (protocol 2.4).
+  std::vector<uint32_t> masks;
+  std::vector<uint64_t> mask_gt;
+  std::vector<PredictionScratch> preds;  // [m]
+  // The segment: pixels of the block hit by the GT and by some prediction, in a region or in an
+  // error map, in pixel order: their GT hits, mask slots, columns and places in the block's rows.
+  int seg_n = 0;
+  std::array<RayHit, kSegment> seg_gt;
+  std::array<int, kSegment> seg_slot, seg_a, seg_b;
+  std::array<uint32_t, kSegment> seg_in_block;
+  std::array<RayHit, kSegment> seg_pred;  // one prediction's hits at the segment's pixels
+  std::vector<double> gt_carry_storage;
+};
+
+// What a block needs about one prediction at frame t.
+struct PredictionWork {
+  const MeshRing* ring;
+  const Triangle* tris;
+  bool present;     // the predicted frame t is present
+  SampleRect rect;  // PairCast::pred_rect: where the prediction's hits are
+  ProjKind kind;
+  bool in_front;  // MeshRing::InFront for the GT and this prediction over the slots read
+  bool fused;     // no error map and one camera kind over the window: the fused pass
+  // [h], h < npad: 1 if the predicted frame t + h is present and 1 <= h <= hmax, else 0.
+  const double* present_h;
+  ErrorMap* map;
+  int flow_h;
 };
 
 // Everything a block needs about frame t.
 struct FrameWork {
   const SampleGrid* grid;
-  SampleRect gt_rect, pred_rect;
-  bool pred_present;
+  SampleRect gt_rect;
   const Triangle* gt_tris;
-  const Triangle* pred_tris;
   const MeshRing* gt_ring;
-  const MeshRing* pred_ring;
-  ProjKind gt_kind, pred_kind;
-  bool in_front;  // MeshRing::InFront for both meshes over the slots the kernel reads
+  ProjKind gt_kind;
+  bool fixed_stride;  // every ring's stride is kFixedStride
+  bool carry_ok;      // gt_carry holds ok too (read by every pass but the fused in-front one)
+  bool maps;          // frame t has error maps: every pixel hit by both is carried
   int base, hmax, nh;
   int npad, nh_pad;  // PaddedWindows(hmax), PaddedWindows(nh)
+  int carry_stride;  // doubles per pixel in gt_carry: (carry_ok ? 3 : 2) npad
   uint32_t region_bits;
   const uint32_t* vertex_regions;
-  const uint64_t* tri_regions;  // per GT triangle: see ComputeSsme's gt_tri_regions
-  // [h], h < npad: 1 if the predicted frame t + h is present and 1 <= h <= hmax, else 0.
-  const double* pred_present_h;
-  ErrorMap* map;
-  int flow_h;
+  const uint64_t* tri_regions;  // per GT triangle: GtTriangleRegions::shared_mask
+  const PredictionWork* preds;
+  int num_preds;
+  int block;  // the block of rows being evaluated (ProcessBlock's copy of the frame's FrameWork)
 };
 
-// kInFront (FrameWork::in_front): ok = 1 in every lane of both meshes, so a pixel's weight
-// ok0 gok pok present is `present`: the same bits without the per-lane depth tests.
-template <ProjKind G, ProjKind P, int kStride, bool kInFront>
-SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PixelRun& run, double* mask_sum,
-                                        double* mask_count, int nh_pad) {
+// The GT pass of a segment: x'_{t+h} (u, v and, with kOk, ok) of the pixels [first, end), whose
+// hits share one triangle, into gt_carry. The triangle's windows are loaded once per chunk for the
+// whole run.
+template <ProjKind G, int kStride, bool kOk>
+SSME_ALWAYS_INLINE void CarryGtRun(const FrameWork& w, const RayHit* hits, int first, int end,
+                                   double* carry) {
   const int stride = kStride > 0 ? kStride : w.gt_ring->stride();
-  const int pred_stride = kStride > 0 ? kStride : w.pred_ring->stride();
-  const Triangle& gtri = w.gt_tris[run.gt_prim];
-  const Triangle& ptri = w.pred_tris[run.pred_prim];
-  double du0[kMaxRun], dv0[kMaxRun], ok0[kMaxRun];
-  ChunkData<G> gd;
-  ChunkData<P> pd;
+  const Triangle& tri = w.gt_tris[hits[first].prim];
+  ChunkData<G> d;
   for (int chunk = 0; chunk < w.npad; chunk += kLanes) {
-    gd.Load(*w.gt_ring, gtri, w.base, chunk, stride);
-    pd.Load(*w.pred_ring, ptri, w.base, chunk, pred_stride);
-    const Lanes present = LoadLanes(w.pred_present_h + chunk);
+    d.Load(*w.gt_ring, tri, w.base, chunk, stride);
+    for (int i = first; i < end; ++i) {
+      Lanes u, v, ok;
+      d.Project(hits[i].u, hits[i].v, &u, &v, &ok);
+      double* c = carry + static_cast<size_t>(i) * w.carry_stride + chunk;
+      StoreLanes(c, u);
+      StoreLanes(c + w.npad, v);
+      if constexpr (kOk) StoreLanes(c + 2 * w.npad, ok);
+    }
+  }
+}
+
+template <int kStride, bool kOk>
+SSME_ALWAYS_INLINE void CarryGtRun(const FrameWork& w, const RayHit* hits, int first, int end,
+                                   double* carry) {
+  switch (w.gt_kind) {
+    case ProjKind::kPinhole:
+      return CarryGtRun<ProjKind::kPinhole, kStride, kOk>(w, hits, first, end, carry);
+    case ProjKind::kPinholeDistorted:
+      return CarryGtRun<ProjKind::kPinholeDistorted, kStride, kOk>(w, hits, first, end, carry);
+    default:
+      return CarryGtRun<ProjKind::kOrtho, kStride, kOk>(w, hits, first, end, carry);
+  }
+}
+
+// The GT pass of the segment's first n pixels.
+SSME_ALWAYS_INLINE void CarryGtSegment(const FrameWork& w, int n, ThreadScratch* s) {
+  const RayHit* hits = s->seg_gt.data();
+  double* carry = s->gt_carry();
+  if (w.gt_kind == ProjKind::kMixed) {  // carry_ok is set: the general pass, pixel by pixel
+    for (int i = 0; i < n; ++i) {
+      double* c = carry + static_cast<size_t>(i) * w.carry_stride;
+      CarryAndProject(*w.gt_ring, w.gt_tris[hits[i].prim], hits[i], w.base, w.npad, w.gt_kind, c,
+                      c + w.npad, c + 2 * w.npad);
+    }
+    return;
+  }
+  for (int first = 0; first < n;) {
+    int end = first + 1;
+    while (end < n && hits[end].prim == hits[first].prim) ++end;
+    if (!w.fixed_stride) {
+      CarryGtRun<0, true>(w, hits, first, end, carry);
+    } else if (w.carry_ok) {
+      CarryGtRun<kFixedStride, true>(w, hits, first, end, carry);
+    } else {
+      CarryGtRun<kFixedStride, false>(w, hits, first, end, carry);
+    }
+    first = end;
+  }
+}
+
+// The fused pass of one prediction over a run of segment pixels (run[0..n), in pixel order) whose
+// predicted hits share one triangle and one mask slot: per chunk of kLanes windows, the
+// triangle's 9 coordinate vectors are loaded once for the whole run, then every pixel of the run
+// is carried, projected, compared with its x'_{t+h} from gt_carry and accumulated
+// (msum[h] += err[h], mcount[h] += valid[h]) without going through memory. Written with GCC
+// vector types, so each clone of ProcessBlock gets its own width; the projections are ChunkData's,
+// as in the general pass, the comparison's operations and their order are those of CompareFlows,
+// and x_0 is lane 0 of the first chunk, so the results are bit-identical to the general pass.
+// kInFront (PredictionWork::in_front): ok = 1 in every lane of both meshes, so a pixel's weight
+// ok0 gok pok present is `present`: the same bits without the per-lane depth tests.
+template <ProjKind P, int kStride, bool kInFront>
+SSME_ALWAYS_INLINE void CarryCompareRun(const FrameWork& w, const PredictionWork& pw,
+                                        const RayHit* hits, const double* carry, const int* run,
+                                        int n, double* mask_sum, double* mask_count) {
+  const int stride = kStride > 0 ? kStride : pw.ring->stride();
+  const Triangle& ptri = pw.tris[hits[run[0]].prim];
+  const int npad = w.npad, carry_stride = w.carry_stride;
+  double du0[kSegment], dv0[kSegment], ok0[kSegment];
+  ChunkData<P> pd;
+  for (int chunk = 0; chunk < npad; chunk += kLanes) {
+    pd.Load(*pw.ring, ptri, w.base, chunk, stride);
+    const Lanes present = LoadLanes(pw.present_h + chunk);
     // The run's sums stay in registers over its pixels: the same additions, in the same order,
     // as msum[h] += err[h] pixel by pixel.
-    double* msum = mask_sum + static_cast<size_t>(run.slot) * nh_pad + chunk;
-    double* mcount = mask_count + static_cast<size_t>(run.slot) * nh_pad + chunk;
-    Lanes sum = LoadLanes(msum), count = LoadLanes(mcount);
-    for (int i = 0; i < run.n; ++i) {
-      Lanes gu, gv, gok, pu, pv, pok;
-      gd.Project(run.gb[0][i], run.gb[1][i], &gu, &gv, &gok);
-      pd.Project(run.pb[0][i], run.pb[1][i], &pu, &pv, &pok);
+    Lanes sum = LoadLanes(mask_sum + chunk), count = LoadLanes(mask_count + chunk);
+    for (int j = 0; j < n; ++j) {
+      const int i = run[j];
+      const double* g = carry + static_cast<size_t>(i) * carry_stride + chunk;
+      const Lanes gu = LoadLanes(g), gv = LoadLanes(g + npad);
+      Lanes pu, pv, pok;
+      pd.Project(hits[i].u, hits[i].v, &pu, &pv, &pok);
       if (chunk == 0) {  // window h = 0 is x_0
-        du0[i] = pu[0] - gu[0], dv0[i] = pv[0] - gv[0];
-        if constexpr (!kInFront) ok0[i] = gok[0] * pok[0];
+        du0[j] = pu[0] - gu[0], dv0[j] = pv[0] - gv[0];
+        if constexpr (!kInFront) ok0[j] = g[2 * npad] * pok[0];
       }
-      const Lanes ex = (pu - gu) - du0[i];
-      const Lanes ey = (pv - gv) - dv0[i];
+      const Lanes ex = (pu - gu) - du0[j];
+      const Lanes ey = (pv - gv) - dv0[j];
       const Lanes e = Sqrt(Fma(ex, ex, ey * ey));
       if constexpr (kInFront) {
         sum += Select(present, e, Splat(0.0));
       } else {
-        const Lanes v = ok0[i] * gok * pok * present;
+        const Lanes gok = LoadLanes(g + 2 * npad);
+        const Lanes v = ok0[j] * gok * pok * present;
         sum += Select(v, e, Splat(0.0));
         count += v;
       }
     }
     // In front, every pixel's weight is `present` (0 or 1): the run adds n of them at once. The
     // counts are small integers, exact in doubles in any order.
-    if constexpr (kInFront) count += static_cast<double>(run.n) * present;
-    StoreLanes(msum, sum);
-    StoreLanes(mcount, count);
-  }
-}
-
-template <ProjKind G, int kStride, bool kInFront>
-SSME_ALWAYS_INLINE void FusedRun(const FrameWork& w, const PixelRun& run, ThreadScratch* s,
-                                 int nh_pad) {
-  double* sum = s->mask_sum.data();
-  double* count = s->mask_count.data();
-  switch (w.pred_kind) {
-    case ProjKind::kPinhole:
-      CarryCompareRun<G, ProjKind::kPinhole, kStride, kInFront>(w, run, sum, count, nh_pad);
-      break;
-    case ProjKind::kPinholeDistorted:
-      CarryCompareRun<G, ProjKind::kPinholeDistorted, kStride, kInFront>(w, run, sum, count,
-                                                                         nh_pad);
-      break;
-    default:
-      CarryCompareRun<G, ProjKind::kOrtho, kStride, kInFront>(w, run, sum, count, nh_pad);
+    if constexpr (kInFront) count += static_cast<double>(n) * present;
+    StoreLanes(mask_sum + chunk, sum);
+    StoreLanes(mask_count + chunk, count);
   }
 }
 
 template <int kStride, bool kInFront>
-SSME_ALWAYS_INLINE void FusedRun(const FrameWork& w, const PixelRun& run, ThreadScratch* s,
-                                 int nh_pad) {
-  switch (w.gt_kind) {
+SSME_ALWAYS_INLINE void FusedRun(const FrameWork& w, const PredictionWork& pw, const RayHit* hits,
+                                 const double* carry, const int* run, int n, double* sum,
+                                 double* count) {
+  switch (pw.kind) {
     case ProjKind::kPinhole:
-      FusedRun<ProjKind::kPinhole, kStride, kInFront>(w, run, s, nh_pad);
-      break;
+      return CarryCompareRun<ProjKind::kPinhole, kStride, kInFront>(w, pw, hits, carry, run, n, sum,
+                                                                    count);
     case ProjKind::kPinholeDistorted:
-      FusedRun<ProjKind::kPinholeDistorted, kStride, kInFront>(w, run, s, nh_pad);
-      break;
+      return CarryCompareRun<ProjKind::kPinholeDistorted, kStride, kInFront>(w, pw, hits, carry,
+                                                                             run, n, sum, count);
     default:
-      FusedRun<ProjKind::kOrtho, kStride, kInFront>(w, run, s, nh_pad);
+      return CarryCompareRun<ProjKind::kOrtho, kStride, kInFront>(w, pw, hits, carry, run, n, sum,
+                                                                  count);
+  }
+}
+
+// The general pass of one prediction at one segment pixel: carried slot by slot (any camera
+// kinds), compared by CompareFlows, with the error map's per-pixel outputs.
+SSME_ALWAYS_INLINE void GeneralPixel(const FrameWork& w, const PredictionWork& pw, const RayHit& p,
+                                     const double* g, size_t index, double* __restrict msum,
+                                     double* __restrict mcount, ThreadScratch* s) {
+  const int npad = w.npad, hmax = w.hmax;
+  const double* gu = g;
+  const double* gv = g + npad;
+  const double* pu = s->pu.data();
+  const double* pv = s->pv.data();
+  const double* err = s->err.data();
+  const double* valid = s->valid.data();
+  CarryAndProject(*pw.ring, pw.tris[p.prim], p, w.base, npad, pw.kind, s->pu.data(), s->pv.data(),
+                  s->pok.data());
+  CompareFlows(npad, gu, gv, g + 2 * npad, pu, pv, s->pok.data(), pw.present_h, s->err.data(),
+               s->valid.data());
+  const double gu0 = gu[0], gv0 = gv[0], pu0 = pu[0], pv0 = pv[0];
+  // Masked lanes add exact zeros.
+  for (int h = 0; h < npad; ++h) {
+    msum[h] += err[h];
+    mcount[h] += valid[h];
+  }
+  if (pw.map != nullptr) {
+    double total = 0, windows = 0;
+    for (int h = 1; h <= hmax; ++h) {
+      total += err[h];
+      windows += valid[h];
+    }
+    pw.map->windows[index] = static_cast<int>(windows);
+    if (windows > 0) pw.map->mean_epe[index] = static_cast<float>(total / windows);
+    const int fh = pw.flow_h;
+    if (fh > 0 && valid[fh] != 0) {
+      pw.map->gt_flow[2 * index] = static_cast<float>(gu[fh] - gu0);
+      pw.map->gt_flow[2 * index + 1] = static_cast<float>(gv[fh] - gv0);
+      pw.map->pred_flow[2 * index] = static_cast<float>(pu[fh] - pu0);
+      pw.map->pred_flow[2 * index + 1] = static_cast<float>(pv[fh] - pv0);
+    }
+  }
+}
+
+// A segment: the GT pass once (in windows), then each prediction's pass over the segment's pixels,
+// in pixel order: it counts the pixels it hits (coverage) and carries and compares them, so each
+// prediction's sums get the additions of an evaluation of it alone, in the same order. The fused
+// pass groups a prediction's pixels into runs of one predicted triangle and one mask slot (a run
+// may skip pixels of the segment the prediction does not hit). One function per clone, called
+// once per segment: inlined into ProcessBlock, its kernels tripled the file's compile time.
+SSME_KERNEL_CLONES __attribute__((noinline)) void FlushSegment(const FrameWork& w,
+                                                               ThreadScratch* s) {
+  const int n = s->seg_n;
+  s->seg_n = 0;
+  if (n == 0) return;
+  if (w.hmax > 0) CarryGtSegment(w, n, s);
+  const double* carry = s->gt_carry();
+  const int nh_pad = w.nh_pad;
+  const size_t block_offset = static_cast<size_t>(w.block) * kBlockRows * w.grid->cols;
+  RayHit* hits = s->seg_pred.data();
+  for (int m = 0; m < w.num_preds; ++m) {
+    const PredictionWork& pw = w.preds[m];
+    if (!pw.present || pw.rect.Empty()) continue;
+    const RayHit* rows = s->pred_rows[m].data();
+    PredictionScratch& ps = s->preds[m];
+    int run[kSegment];
+    int run_n = 0;
+    // Inlined into each clone: a plain lambda is compiled once, for the baseline target (and ran
+    // the stage 7x slower).
+    auto flush = [&]() SSME_ALWAYS_INLINE_LAMBDA {
+      if (run_n == 0) return;
+      const size_t slot = static_cast<size_t>(s->seg_slot[run[0]]) * nh_pad;
+      double* sum = &ps.mask_sum[slot];
+      double* count = &ps.mask_count[slot];
+      if (!w.fixed_stride) {
+        FusedRun<0, false>(w, pw, hits, carry, run, run_n, sum, count);
+      } else if (pw.in_front) {
+        FusedRun<kFixedStride, true>(w, pw, hits, carry, run, run_n, sum, count);
+      } else {
+        FusedRun<kFixedStride, false>(w, pw, hits, carry, run, run_n, sum, count);
+      }
+      run_n = 0;
+    };
+    int slot = -1;
+    uint64_t both = 0;  // hits in mask slot `slot`, not yet in ps.mask_both
+    for (int i = 0; i < n; ++i) {
+      const uint32_t in_block = s->seg_in_block[i];
+      if (!pw.rect.Contains(s->seg_a[i], s->seg_b[i])) continue;
+      const RayHit& p = rows[in_block];
+      if (p.prim == kNoHit) continue;
+      if (s->seg_slot[i] != slot) {
+        if (slot >= 0) ps.mask_both[slot] += both;
+        slot = s->seg_slot[i];
+        both = 0;
+      }
+      ++both;
+      if (w.hmax == 0) continue;
+      hits[i] = p;
+      if (!pw.fused) {
+        const size_t at = static_cast<size_t>(slot) * nh_pad;
+        GeneralPixel(w, pw, p, carry + static_cast<size_t>(i) * w.carry_stride,
+                     block_offset + in_block, &ps.mask_sum[at], &ps.mask_count[at], s);
+        continue;
+      }
+      if (run_n > 0 && (p.prim != hits[run[0]].prim || slot != s->seg_slot[run[0]])) flush();
+      run[run_n++] = i;
+    }
+    flush();
+    if (slot >= 0) ps.mask_both[slot] += both;
   }
 }
 
 // A block's sums start at zero, and its region-mask slots empty.
-SSME_ALWAYS_INLINE void StartBlock(BlockPartial* part, ThreadScratch* s) {
-  part->Reset();
+SSME_ALWAYS_INLINE void StartBlock(BlockPartial* const* parts, int num_preds, ThreadScratch* s) {
   s->masks.clear();
   s->mask_gt.clear();
-  s->mask_both.clear();
-  s->mask_sum.clear();
-  s->mask_count.clear();
+  s->seg_n = 0;
+  for (int m = 0; m < num_preds; ++m) {
+    parts[m]->Reset();
+    PredictionScratch& ps = s->preds[m];
+    ps.mask_both.clear();
+    ps.mask_sum.clear();
+    ps.mask_count.clear();
+  }
 }
 
 SSME_KERNEL_CLONES
-// The block's hits: sample (a, b)'s at gt_rows[(b - kBlockRows block) * grid.cols + a] (and
-// pred_rows), as PairCast::CastRows writes them.
-void ProcessBlock(const FrameWork& w, int block, const RayHit* gt_rows, const RayHit* pred_rows,
-                  BlockPartial* part, ThreadScratch* s) {
-  StartBlock(part, s);
+// The block's hits: sample (a, b)'s at s->gt_rows[(b - kBlockRows block) * grid.cols + a] (and
+// s->pred_rows[m]), as PairCast::CastRows writes them; parts[m]: prediction m's partial sums.
+// The GT's part of every pixel (its region mask, coverage count and carried points) is done once,
+// for every prediction: a pixel enters a segment if a prediction hits it and a region or an error
+// map takes it (the coverage of pixels in no region enters no region figure).
+void ProcessBlock(const FrameWork& w, BlockPartial* const* parts, ThreadScratch* s) {
+  const int num_preds = w.num_preds;
+  StartBlock(parts, num_preds, s);
   const SampleGrid& grid = *w.grid;
-  const int nh = w.nh, hmax = w.hmax, npad = w.npad, nh_pad = w.nh_pad;
+  const int block = w.block;
+  const int nh = w.nh, nh_pad = w.nh_pad;
   const int b_begin = std::max(block * kBlockRows, w.gt_rect.b0);
   const int b_end = std::min((block + 1) * kBlockRows, w.gt_rect.b1);
-  const double* err = s->err.data();
-  const double* valid = s->valid.data();
-  const double* gu = s->gu.data();
-  const double* gv = s->gv.data();
-  const double* pu = s->pu.data();
-  const double* pv = s->pv.data();
+  const RayHit* gt_rows = s->gt_rows.data();
   int last_mask = -1;
-  // Coverage counts of the current mask slot, kept out of memory until the slot changes: an
+  // The GT-hit count of the current mask slot, kept out of memory until the slot changes: an
   // increment of s->mask_gt[last_mask] per pixel is a store-to-load chain through one address.
-  uint64_t gt_here = 0, both_here = 0;
-  auto add_coverage = [&]() SSME_ALWAYS_INLINE_LAMBDA {
-    if (last_mask < 0) return;
-    s->mask_gt[last_mask] += gt_here;
-    s->mask_both[last_mask] += both_here;
-    gt_here = both_here = 0;
-  };
-  // The fused pass needs one camera kind per mesh over the window and no per-pixel outputs.
-  const bool fused =
-      w.map == nullptr && w.gt_kind != ProjKind::kMixed && w.pred_kind != ProjKind::kMixed;
-  const bool fixed_stride =
-      w.gt_ring->stride() == kFixedStride && w.pred_ring->stride() == kFixedStride;
-  PixelRun run;
-  // Inlined into each clone: a plain lambda is compiled once, for the baseline target (and ran
-  // the stage 7x slower).
-  auto flush = [&]() SSME_ALWAYS_INLINE_LAMBDA {
-    if (run.n == 0) return;
-    if (fixed_stride) {
-      if (w.in_front) {
-        FusedRun<kFixedStride, true>(w, run, s, nh_pad);
-      } else {
-        FusedRun<kFixedStride, false>(w, run, s, nh_pad);
-      }
-    } else {
-      FusedRun<0, false>(w, run, s, nh_pad);
-    }
-    run.n = 0;
-  };
+  uint64_t gt_here = 0;
   for (int b = b_begin; b < b_end; ++b) {
     for (int a = w.gt_rect.a0; a < w.gt_rect.a1; ++a) {
-      const size_t index = grid.Index(a, b);
-      const size_t in_block = static_cast<size_t>(b - block * kBlockRows) * grid.cols + a;
+      const uint32_t in_block = static_cast<uint32_t>(b - block * kBlockRows) * grid.cols + a;
       const RayHit& g = gt_rows[in_block];
       if (g.prim == kNoHit) continue;
       const Triangle& gtri = w.gt_tris[g.prim];
@@ -692,7 +834,8 @@ void ProcessBlock(const FrameWork& w, int block, const RayHit* gt_rows, const Ra
       // slot and spread to the regions once per block: counting per region bit here cost ~8% of
       // the stage (a branchy bit loop per pixel).
       if (last_mask < 0 || s->masks[last_mask] != mask) {
-        add_coverage();
+        if (last_mask >= 0) s->mask_gt[last_mask] += gt_here;
+        gt_here = 0;
         last_mask = -1;
         for (size_t i = 0; i < s->masks.size(); ++i) {
           if (s->masks[i] == mask) last_mask = static_cast<int>(i);
@@ -701,107 +844,98 @@ void ProcessBlock(const FrameWork& w, int block, const RayHit* gt_rows, const Ra
           last_mask = static_cast<int>(s->masks.size());
           s->masks.push_back(mask);
           s->mask_gt.push_back(0);
-          s->mask_both.push_back(0);
-          s->mask_sum.resize(s->mask_sum.size() + nh_pad, 0.0);
-          s->mask_count.resize(s->mask_count.size() + nh_pad, 0.0);
+          for (int m = 0; m < num_preds; ++m) {
+            PredictionScratch& ps = s->preds[m];
+            ps.mask_both.push_back(0);
+            ps.mask_sum.resize(ps.mask_sum.size() + nh_pad, 0.0);
+            ps.mask_count.resize(ps.mask_count.size() + nh_pad, 0.0);
+          }
         }
       }
       ++gt_here;
-      if (!w.pred_present || !w.pred_rect.Contains(a, b)) continue;
-      const RayHit& p = pred_rows[in_block];
-      if (p.prim == kNoHit) continue;
-      ++both_here;
-      if (hmax == 0 || (mask == 0 && w.map == nullptr)) continue;
-
-      if (fused) {
-        if (run.n == kMaxRun || g.prim != run.gt_prim || p.prim != run.pred_prim ||
-            last_mask != run.slot) {
-          flush();
-          run.gt_prim = g.prim;
-          run.pred_prim = p.prim;
-          run.slot = last_mask;
-        }
-        run.gb[0][run.n] = g.u;
-        run.gb[1][run.n] = g.v;
-        run.pb[0][run.n] = p.u;
-        run.pb[1][run.n] = p.v;
-        ++run.n;
-        continue;
+      if (mask == 0 && !w.maps) continue;
+      bool hit = false;
+      for (int m = 0; m < num_preds && !hit; ++m) {
+        const PredictionWork& pw = w.preds[m];
+        hit = pw.present && pw.rect.Contains(a, b) && s->pred_rows[m][in_block].prim != kNoHit;
       }
-      double* __restrict msum = &s->mask_sum[static_cast<size_t>(last_mask) * nh_pad];
-      double* __restrict mcount = &s->mask_count[static_cast<size_t>(last_mask) * nh_pad];
-      CarryAndProject(*w.gt_ring, gtri, g, w.base, npad, w.gt_kind, s->gu.data(), s->gv.data(),
-                      s->gok.data());
-      CarryAndProject(*w.pred_ring, w.pred_tris[p.prim], p, w.base, npad, w.pred_kind, s->pu.data(),
-                      s->pv.data(), s->pok.data());
-      CompareFlows(npad, gu, gv, s->gok.data(), pu, pv, s->pok.data(), w.pred_present_h,
-                   s->err.data(), s->valid.data());
-      const double gu0 = gu[0], gv0 = gv[0], pu0 = pu[0], pv0 = pv[0];
-      // Masked lanes add exact zeros.
-      for (int h = 0; h < npad; ++h) {
-        msum[h] += err[h];
-        mcount[h] += valid[h];
-      }
-      if (w.map != nullptr) {
-        double total = 0, windows = 0;
-        for (int h = 1; h <= hmax; ++h) {
-          total += err[h];
-          windows += valid[h];
-        }
-        w.map->windows[index] = static_cast<int>(windows);
-        if (windows > 0) w.map->mean_epe[index] = static_cast<float>(total / windows);
-        const int fh = w.flow_h;
-        if (fh > 0 && valid[fh] != 0) {
-          w.map->gt_flow[2 * index] = static_cast<float>(gu[fh] - gu0);
-          w.map->gt_flow[2 * index + 1] = static_cast<float>(gv[fh] - gv0);
-          w.map->pred_flow[2 * index] = static_cast<float>(pu[fh] - pu0);
-          w.map->pred_flow[2 * index + 1] = static_cast<float>(pv[fh] - pv0);
-        }
-      }
+      if (!hit) continue;
+      const int n = s->seg_n++;
+      s->seg_gt[n] = g;
+      s->seg_slot[n] = last_mask;
+      s->seg_a[n] = a;
+      s->seg_b[n] = b;
+      s->seg_in_block[n] = in_block;
+      if (n + 1 == kSegment) FlushSegment(w, s);
     }
   }
-  flush();
-  add_coverage();
-  for (size_t i = 0; i < s->masks.size(); ++i) {
-    for (uint32_t m = s->masks[i]; m != 0; m &= m - 1) {
-      part->gt[std::countr_zero(m)] += s->mask_gt[i];
-      part->both[std::countr_zero(m)] += s->mask_both[i];
+  FlushSegment(w, s);
+  if (last_mask >= 0) s->mask_gt[last_mask] += gt_here;
+  for (int m = 0; m < num_preds; ++m) {
+    BlockPartial* part = parts[m];
+    const PredictionScratch& ps = s->preds[m];
+    for (size_t i = 0; i < s->masks.size(); ++i) {
+      for (uint32_t bits = s->masks[i]; bits != 0; bits &= bits - 1) {
+        part->gt[std::countr_zero(bits)] += s->mask_gt[i];
+        part->both[std::countr_zero(bits)] += ps.mask_both[i];
+      }
     }
-  }
-  for (size_t i = 0; i < s->masks.size(); ++i) {
-    const double* msum = &s->mask_sum[i * nh_pad];
-    const double* mcount = &s->mask_count[i * nh_pad];
-    for (int h = 1; h <= nh; ++h) part->pixel_windows += static_cast<uint64_t>(mcount[h]);
-    for (uint32_t m = s->masks[i]; m != 0; m &= m - 1) {
-      const size_t r = std::countr_zero(m);
-      for (int h = 1; h <= nh; ++h) {
-        part->sum[r * nh + h - 1] += msum[h];
-        part->count[r * nh + h - 1] += static_cast<uint64_t>(mcount[h]);
+    for (size_t i = 0; i < s->masks.size(); ++i) {
+      const double* msum = &ps.mask_sum[i * nh_pad];
+      const double* mcount = &ps.mask_count[i * nh_pad];
+      for (int h = 1; h <= nh; ++h) part->pixel_windows += static_cast<uint64_t>(mcount[h]);
+      for (uint32_t bits = s->masks[i]; bits != 0; bits &= bits - 1) {
+        const size_t r = std::countr_zero(bits);
+        for (int h = 1; h <= nh; ++h) {
+          part->sum[r * nh + h - 1] += msum[h];
+          part->count[r * nh + h - 1] += static_cast<uint64_t>(mcount[h]);
+        }
       }
     }
   }
 }
 
+// The label of prediction m of M in messages: "prediction" alone, else "prediction m".
+std::string PredictionLabel(size_t m, size_t num_predictions) {
+  return num_predictions == 1 ? std::string("prediction") : fmt::format("prediction {}", m);
+}
+
 // Throws for inputs the engine cannot evaluate (protocol 6.4: InputError for data, invalid_argument
 // for options the caller validates).
-void CheckSsmeInput(const SsmeInput& input, const SsmeOptions& options) {
-  if (input.gt == nullptr || input.pred == nullptr) {
-    throw std::invalid_argument("ComputeSsme: gt and pred sources are required");
-  }
-  const FrameSource& gt = *input.gt;
+void CheckSsmeInput(const FrameSource& gt, const std::vector<SsmePrediction>& predictions,
+                    int width, int height, const SsmeOptions& options) {
   const size_t num_frames = gt.NumFrames();
-  if (input.pred->NumFrames() != num_frames) {
-    throw InputError(fmt::format("prediction has {} frame slots, the GT sequence has {} frames",
-                                 input.pred->NumFrames(), num_frames));
+  for (size_t m = 0; m < predictions.size(); ++m) {
+    if (predictions[m].source == nullptr) {
+      throw std::invalid_argument(
+          fmt::format("ComputeSsmeShared: prediction {} has no frame source", m));
+    }
+    if (predictions[m].source->NumFrames() != num_frames) {
+      throw InputError(fmt::format("{} has {} frame slots, the GT sequence has {} frames",
+                                   PredictionLabel(m, predictions.size()),
+                                   predictions[m].source->NumFrames(), num_frames));
+    }
   }
-  if (input.width <= 0 || input.height <= 0) {
-    throw InputError(fmt::format("invalid evaluation image size {}x{}", input.width, input.height));
+  if (width <= 0 || height <= 0) {
+    throw InputError(fmt::format("invalid evaluation image size {}x{}", width, height));
   }
   if (options.num_windows < 1) {
     throw std::invalid_argument("the number of windows N_H must be >= 1");
   }
   if (options.stride < 1) throw std::invalid_argument("the pixel stride must be >= 1");
-  if (input.regions.size() > 32) throw InputError("at most 32 regions are supported");
+  for (const SsmePrediction& p : predictions) {
+    if (p.regions.size() > 32) throw InputError("at most 32 regions are supported");
+    // The regions are the GT topology's (protocol 2.4), so they are one list for every prediction;
+    // only the declared flags differ.
+    bool same = p.regions.size() == predictions[0].regions.size();
+    for (size_t r = 0; same && r < p.regions.size(); ++r) {
+      same = p.regions[r].name == predictions[0].regions[r].name;
+    }
+    if (!same) {
+      throw std::invalid_argument(
+          "ComputeSsmeShared: every prediction must list the same regions (the GT's)");
+    }
+  }
   for (size_t t = 0; t < num_frames; ++t) {
     if (!gt.HasFrame(t)) throw InputError(fmt::format("GT frame {} is missing", gt.FrameName(t)));
   }
@@ -873,89 +1007,179 @@ SsmeRegionResult SummarizeRegion(const SsmeRegionInput& region, int nh, const do
   return out;
 }
 
-// One ComputeSsme call: the sliding window of N_H + 1 frames of both meshes (MeshRing), their
-// Embree scenes (TrackedScene), the per-block partial sums and the running sums over frames of
-// the defined EPE_{t:t+h,r} (protocol 2.5-2.6). Run() evaluates frame after frame; every sum is
-// reduced in a fixed order, so the result does not depend on the thread count.
+// One ComputeSsmeShared call: the sliding window of N_H + 1 frames of the GT and of every
+// prediction (MeshRing), their Embree scenes (TrackedScene), and per prediction the per-block
+// partial sums and the running sums over frames of the defined EPE_{t:t+h,r} (protocol 2.5-2.6).
+// Run() evaluates frame after frame; per block, the GT is cast and carried once and each
+// prediction compared against it (ProcessBlock). Every sum of a prediction is reduced in the
+// order of an evaluation of that prediction alone, so the results do not depend on the thread
+// count or on the other predictions.
 class SsmeEvaluation {
  public:
-  SsmeEvaluation(const SsmeInput& input, const SsmeOptions& options)
-      : input_(input),
+  SsmeEvaluation(const FrameSource& gt, const std::vector<SsmePrediction>& predictions, int width,
+                 int height, const std::vector<uint32_t>& gt_vertex_regions,
+                 const SsmeOptions& options)
+      : gt_vertex_regions_(gt_vertex_regions),
         options_(options),
-        gt_(*input.gt),
-        pred_(*input.pred),
+        gt_(gt),
         num_frames_(gt_.NumFrames()),
-        num_regions_(static_cast<int>(input.regions.size())),
+        num_regions_(static_cast<int>(predictions[0].regions.size())),
         region_bits_(num_regions_ == 32 ? 0xFFFFFFFFu : ((uint32_t{1} << num_regions_) - 1)),
         nh_(options.num_windows),
         // N_H + 1 live frames; at least kFixedSlots slots (see kFixedStride).
         slots_(std::max(nh_ + 1, kFixedSlots)),
         threads_(options.num_threads > 0 ? options.num_threads : omp_get_max_threads()),
-        grid_(input.width, input.height, options.stride),
+        grid_(width, height, options.stride),
         gt_ring_(gt_, slots_, "GT"),
-        pred_ring_(pred_, slots_, "prediction"),
-        // Both rings may load at once unless they read one source object (its LoadFrame would
-        // then run twice concurrently for the same frame).
-        concurrent_halves_(threads_ > 1 && input.gt != input.pred),
-        epe_sum_(static_cast<size_t>(num_regions_) * nh_, 0.0),
-        epe_frames_(static_cast<size_t>(num_regions_) * nh_, 0),
-        gt_pixels_(num_regions_, 0),
-        both_pixels_(num_regions_, 0),
-        scratches_(threads_,
-                   ThreadScratch(PaddedWindows(nh_), static_cast<size_t>(kBlockRows) * grid_.cols)),
-        partials_((grid_.rows + kBlockRows - 1) / kBlockRows) {
-    for (BlockPartial& p : partials_) {
-      p.sum.resize(static_cast<size_t>(num_regions_) * nh_);
-      p.count.resize(static_cast<size_t>(num_regions_) * nh_);
-      p.gt.resize(num_regions_);
-      p.both.resize(num_regions_);
+        num_blocks_((grid_.rows + kBlockRows - 1) / kBlockRows) {
+    for (size_t m = 0; m < predictions.size(); ++m) {
+      entries_.push_back(std::make_unique<Entry>(predictions[m], slots_,
+                                                 PredictionLabel(m, predictions.size()),
+                                                 num_regions_, nh_, num_blocks_));
+    }
+    scratches_.reserve(threads_);
+    for (int i = 0; i < threads_; ++i) {
+      scratches_.emplace_back(PaddedWindows(nh_), static_cast<size_t>(kBlockRows) * grid_.cols,
+                              entries_.size());
+    }
+    // Rings whose sources are one object load in turn, in one group (FrameSource::LoadFrame may
+    // run concurrently for different sources only); the groups load at once.
+    std::vector<const FrameSource*> sources = {&gt_};
+    for (const auto& e : entries_) sources.push_back(&e->source);
+    for (size_t i = 0; i < sources.size(); ++i) {
+      size_t g = 0;
+      while (g < load_groups_.size() && sources[load_groups_[g][0]] != sources[i]) ++g;
+      if (g == load_groups_.size()) load_groups_.emplace_back();
+      load_groups_[g].push_back(i);
     }
   }
 
-  SsmeSequenceResult Run() {
-    for (size_t t = 0; t < num_frames_; ++t) {
-      if (!pred_.HasFrame(t)) result_.missing_frames.push_back(t);
+  std::vector<SsmeSequenceResult> Run() {
+    for (auto& e : entries_) {
+      for (size_t t = 0; t < num_frames_; ++t) {
+        if (!e->source.HasFrame(t)) e->result.missing_frames.push_back(t);
+      }
     }
     LoadFrames(0, std::min<size_t>(num_frames_, nh_ + 1));
-    if (num_frames_ > 0 && input_.gt_vertex_regions.size() != gt_ring_.num_vertices()) {
+    if (num_frames_ > 0 && gt_vertex_regions_.size() != gt_ring_.num_vertices()) {
       throw InputError(fmt::format("the GT topology labels {} vertices, the GT meshes have {}",
-                                   input_.gt_vertex_regions.size(), gt_ring_.num_vertices()));
+                                   gt_vertex_regions_.size(), gt_ring_.num_vertices()));
     }
     if (num_frames_ > 0) {
-      gt_triangles_ =
-          ClassifyGtTriangles(gt_.Triangles(), input_.gt_vertex_regions.data(), region_bits_);
+      gt_triangles_ = ClassifyGtTriangles(gt_.Triangles(), gt_vertex_regions_.data(), region_bits_);
     }
-    // The Embree scene of each mesh follows it through the sequence, refitted frame to frame.
-    TrackedScene gt_tracked(gt_.Triangles()), pred_tracked(pred_.Triangles());
     for (size_t t = 0; t < num_frames_; ++t) {
       // Slot of frame t - 1, no longer needed, takes frame t + N_H.
       if (t > 0 && t + nh_ < num_frames_) LoadFrames(t + nh_, t + nh_ + 1);
-      EvaluateFrame(t, &gt_tracked, &pred_tracked);
+      EvaluateFrame(t);
     }
-    for (int r = 0; r < num_regions_; ++r) {
-      const size_t first = static_cast<size_t>(r) * nh_;
-      result_.regions.push_back(SummarizeRegion(input_.regions[r], nh_, &epe_sum_[first],
-                                                &epe_frames_[first], gt_pixels_[r], both_pixels_[r],
-                                                options_.min_coverage));
+    std::vector<SsmeSequenceResult> results;
+    for (auto& e : entries_) {
+      for (int r = 0; r < num_regions_; ++r) {
+        const size_t first = static_cast<size_t>(r) * nh_;
+        e->result.regions.push_back(SummarizeRegion(e->regions[r], nh_, &e->epe_sum[first],
+                                                    &e->epe_frames[first], e->gt_pixels[r],
+                                                    e->both_pixels[r], options_.min_coverage));
+      }
+      e->result.timing = timing_;
+      results.push_back(std::move(e->result));
     }
-    return std::move(result_);
+    return results;
   }
 
  private:
-  void LoadFrames(size_t begin, size_t end) {
-    const auto clock = std::chrono::steady_clock::now();
-    for (size_t f = begin; f < end; ++f) {
-      BothHalves(
-          concurrent_halves_, [&] { gt_ring_.Load(f); }, [&] { pred_ring_.Load(f); });
+  // One prediction: its ring and scene, and its sums (as one ComputeSsme call holds them).
+  struct Entry {
+    Entry(const SsmePrediction& p, int slots, const std::string& what, int num_regions, int nh,
+          int num_blocks)
+        : source(*p.source),
+          regions(p.regions),
+          ring(source, slots, what),
+          tracked(source.Triangles()),
+          epe_sum(static_cast<size_t>(num_regions) * nh, 0.0),
+          epe_frames(static_cast<size_t>(num_regions) * nh, 0),
+          gt_pixels(num_regions, 0),
+          both_pixels(num_regions, 0),
+          partials(num_blocks) {
+      for (BlockPartial& part : partials) {
+        part.sum.resize(static_cast<size_t>(num_regions) * nh);
+        part.count.resize(static_cast<size_t>(num_regions) * nh);
+        part.gt.resize(num_regions);
+        part.both.resize(num_regions);
+      }
     }
-    result_.timing.load += Seconds(clock);
+    const FrameSource& source;
+    const std::vector<SsmeRegionInput>& regions;
+    MeshRing ring;
+    TrackedScene tracked;  // the prediction's Embree scene, refitted frame to frame
+    RayTable table;
+    // [region * N_H + h - 1]: the sum over frames t of the defined EPE_{t:t+h,r}, and their count.
+    std::vector<double> epe_sum;
+    std::vector<int> epe_frames;
+    std::vector<uint64_t> gt_pixels, both_pixels;  // coverage counts per region (protocol 2.8)
+    std::vector<BlockPartial> partials;            // [block]
+    SsmeSequenceResult result;
+    // Frame t's: the scene (nullptr: frame missing), the error map, the present flags of t + h.
+    const ViewScene* scene = nullptr;
+    ErrorMap* map = nullptr;
+    std::vector<double> present_h;
+  };
+
+  // Runs task(i) for i in [0, n), at once on up to threads_ threads when `parallel`. The first
+  // exception in index order is rethrown, as when run in order.
+  template <class Task>
+  void ForEach(bool parallel, size_t n, Task&& task) {
+    std::vector<std::exception_ptr> errors(n);
+    const auto guarded = [&](size_t i) {
+      try {
+        task(i);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    };
+    if (parallel && n > 1 && threads_ > 1) {
+      const int threads = static_cast<int>(std::min<size_t>(n, threads_));
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+      for (size_t i = 0; i < n; ++i) guarded(i);
+    } else {
+      for (size_t i = 0; i < n; ++i) guarded(i);
+    }
+    for (const std::exception_ptr& e : errors) {
+      if (e) std::rethrow_exception(e);
+    }
   }
 
-  // The error map of frame t if one is requested (protocol 2.11), else nullptr.
-  ErrorMap* StartErrorMap(size_t t) {
+  MeshRing& Ring(size_t i) { return i == 0 ? gt_ring_ : entries_[i - 1]->ring; }
+
+  // Loads frames [begin, end) of every ring: the groups at once (the serial part of a frame, ~8%
+  // of a 2-thread run when the GT and one prediction load one after the other). The first error
+  // in the order GT, predictions wins, as when loaded in that order.
+  void LoadFrames(size_t begin, size_t end) {
+    const auto clock = std::chrono::steady_clock::now();
+    std::vector<std::exception_ptr> errors(1 + entries_.size());
+    for (size_t f = begin; f < end; ++f) {
+      ForEach(true, load_groups_.size(), [&](size_t g) {
+        for (size_t i : load_groups_[g]) {
+          try {
+            Ring(i).Load(f);
+          } catch (...) {
+            errors[i] = std::current_exception();
+            return;
+          }
+        }
+      });
+      for (const std::exception_ptr& e : errors) {
+        if (e) std::rethrow_exception(e);
+      }
+    }
+    timing_.load += Seconds(clock);
+  }
+
+  // The error map of frame t for `result` if one is requested (protocol 2.11), else nullptr.
+  ErrorMap* StartErrorMap(size_t t, SsmeSequenceResult* result) {
     for (int frame : options_.error_map_frames) {
       if (frame < 0 || static_cast<size_t>(frame) != t) continue;
-      ErrorMap& m = result_.error_maps.emplace_back();
+      ErrorMap& m = result->error_maps.emplace_back();
       m.frame = frame;
       m.width = grid_.cols;
       m.height = grid_.rows;
@@ -971,65 +1195,94 @@ class SsmeEvaluation {
     return nullptr;
   }
 
-  // Frame t: cast both meshes, carry the hits over the windows h = 1..min(N_H, F-1-t), compare
-  // (ProcessBlock), then add the frame's EPEs to the sums.
-  void EvaluateFrame(size_t t, TrackedScene* gt_tracked, TrackedScene* pred_tracked) {
+  // Frame t: cast the GT and every prediction, carry the GT's hits over the windows
+  // h = 1..min(N_H, F-1-t) and compare each prediction's with them (ProcessBlock), then add the
+  // frame's EPEs to each prediction's sums.
+  void EvaluateFrame(size_t t) {
     const int hmax = static_cast<int>(std::min<size_t>(nh_, num_frames_ - 1 - t));
     const int base = static_cast<int>(t % slots_);
-    const bool pred_present = pred_ring_.Present(t);
+    const size_t num_preds = entries_.size();
     const ViewScene* gt_scene = nullptr;
-    const ViewScene* pred_scene = nullptr;
     auto clock = std::chrono::steady_clock::now();
-    BothHalves(
-        threads_ > 1, [&] { gt_scene = &gt_tracked->Update(gt_ring_.view_float(t)); },
-        [&] {
-          if (pred_present) pred_scene = &pred_tracked->Update(pred_ring_.view_float(t));
-        });
-    result_.timing.build += Seconds(clock);
+    ForEach(true, 1 + num_preds, [&](size_t i) {
+      if (i == 0) {
+        gt_scene = &gt_tracked_.Update(gt_ring_.view_float(t));
+        return;
+      }
+      Entry& e = *entries_[i - 1];
+      e.scene = e.ring.Present(t) ? &e.tracked.Update(e.ring.view_float(t)) : nullptr;
+    });
+    timing_.build += Seconds(clock);
     // Before the cast: a frame with a map casts every predicted ray.
-    ErrorMap* map = StartErrorMap(t);
+    bool maps = false;
+    for (auto& e : entries_) {
+      e->map = StartErrorMap(t, &e->result);
+      maps = maps || e->map != nullptr;
+    }
     clock = std::chrono::steady_clock::now();
+    std::vector<CastTarget> pred_targets;
+    for (auto& e : entries_) {
+      pred_targets.push_back(CastTarget{e->scene, &e->ring.camera(t), &e->table, nullptr});
+    }
     const PairCast cast(CastTarget{gt_scene, &gt_ring_.camera(t), &gt_table_, nullptr},
-                        CastTarget{pred_scene, &pred_ring_.camera(t), &pred_table_, nullptr}, grid_,
-                        threads_, map != nullptr ? nullptr : gt_triangles_.in_region.data());
-    const SampleRect gt_rect = cast.gt_rect();
+                        pred_targets, grid_, threads_,
+                        maps ? nullptr : gt_triangles_.in_region.data());
     const int npad = PaddedWindows(hmax);
-    std::vector<double> present_h(npad, 0.0);
-    for (int h = 1; h <= hmax; ++h) present_h[h] = pred_ring_.Present(t + h) ? 1.0 : 0.0;
+    const bool gt_in_front = gt_ring_.InFront(base, npad);
+    const ProjKind gt_kind = gt_ring_.WindowKind(base, hmax);
+    const bool fixed_stride = gt_ring_.stride() == kFixedStride;  // every ring has slots_ slots
+    bool carry_ok = gt_kind == ProjKind::kMixed || !fixed_stride;
+    std::vector<PredictionWork> preds(num_preds);
+    for (size_t m = 0; m < num_preds; ++m) {
+      Entry& e = *entries_[m];
+      e.present_h.assign(npad, 0.0);
+      for (int h = 1; h <= hmax; ++h) e.present_h[h] = e.ring.Present(t + h) ? 1.0 : 0.0;
+      PredictionWork& pw = preds[m];
+      pw.ring = &e.ring;
+      pw.tris = e.source.Triangles().data();
+      pw.present = e.ring.Present(t);
+      pw.rect = cast.pred_rect(m);
+      pw.kind = e.ring.WindowKind(base, hmax);
+      pw.in_front = gt_in_front && e.ring.InFront(base, npad);
+      pw.fused = e.map == nullptr && pw.kind != ProjKind::kMixed;
+      pw.present_h = e.present_h.data();
+      pw.map = e.map;
+      pw.flow_h = e.map != nullptr && e.map->flow_h <= hmax ? e.map->flow_h : 0;
+      carry_ok = carry_ok || !pw.fused || !pw.in_front;
+    }
+    const SampleRect gt_rect = cast.gt_rect();
     const FrameWork work{
         .grid = &grid_,
         .gt_rect = gt_rect,
-        .pred_rect = cast.pred_rect(),
-        .pred_present = pred_present,
         .gt_tris = gt_.Triangles().data(),
-        .pred_tris = pred_.Triangles().data(),
         .gt_ring = &gt_ring_,
-        .pred_ring = &pred_ring_,
-        .gt_kind = gt_ring_.WindowKind(base, hmax),
-        .pred_kind = pred_ring_.WindowKind(base, hmax),
-        .in_front = gt_ring_.InFront(base, npad) && pred_ring_.InFront(base, npad),
+        .gt_kind = gt_kind,
+        .fixed_stride = fixed_stride,
+        .carry_ok = carry_ok,
+        .maps = maps,
         .base = base,
         .hmax = hmax,
         .nh = nh_,
         .npad = npad,
         .nh_pad = PaddedWindows(nh_),
+        .carry_stride = (carry_ok ? 3 : 2) * npad,
         .region_bits = region_bits_,
-        .vertex_regions = input_.gt_vertex_regions.data(),
+        .vertex_regions = gt_vertex_regions_.data(),
         .tri_regions = gt_triangles_.shared_mask.data(),
-        .pred_present_h = present_h.data(),
-        .map = map,
-        .flow_h = map != nullptr && map->flow_h <= hmax ? map->flow_h : 0,
+        .preds = preds.data(),
+        .num_preds = static_cast<int>(num_preds),
+        .block = 0,
     };
     const int block_first = gt_rect.Empty() ? 0 : gt_rect.b0 / kBlockRows;
     const int block_last = gt_rect.Empty() ? 0 : (gt_rect.b1 + kBlockRows - 1) / kBlockRows;
     double cast_seconds = 0, evaluate_seconds = 0;
     CastAndCompareBlocks(cast, work, block_first, block_last, &cast_seconds, &evaluate_seconds);
-    AddFrameEpe(block_first, block_last);
+    for (auto& e : entries_) AddFrameEpe(block_first, block_last, e.get());
     const double loop = Seconds(clock);
     const double busy = cast_seconds + evaluate_seconds;
     const double cast_share = busy > 0 ? cast_seconds / busy : 0.5;
-    result_.timing.cast += loop * cast_share;
-    result_.timing.evaluate += loop * (1 - cast_share);
+    timing_.cast += loop * cast_share;
+    timing_.evaluate += loop * (1 - cast_share);
   }
 
   // A thread casts a block's rows into its own buffers and evaluates the block at once, while the
@@ -1039,58 +1292,68 @@ class SsmeEvaluation {
   void CastAndCompareBlocks(const PairCast& cast, const FrameWork& work, int block_first,
                             int block_last, double* cast_seconds_out,
                             double* evaluate_seconds_out) {
-    uint64_t rays[2] = {0, 0};
     double cast_seconds = 0, evaluate_seconds = 0;
-#pragma omp parallel num_threads(threads_) reduction(+ : rays[:2], cast_seconds, evaluate_seconds)
+    for (ThreadScratch& s : scratches_) std::fill(s.rays.begin(), s.rays.end(), 0);
+#pragma omp parallel num_threads(threads_) reduction(+ : cast_seconds, evaluate_seconds)
     {
       ThreadScratch& scratch = scratches_[omp_get_thread_num()];
       const PairCast::StreamsPtr streams = cast.NewStreams();
+      std::vector<RayHit*> pred_rows;
+      for (std::vector<RayHit>& rows : scratch.pred_rows) pred_rows.push_back(rows.data());
+      std::vector<BlockPartial*> parts(entries_.size());
 #pragma omp for schedule(dynamic, 1)
       for (int block = block_first; block < block_last; ++block) {
         const auto start = std::chrono::steady_clock::now();
         cast.CastRows(block * kBlockRows, (block + 1) * kBlockRows, streams.get(),
-                      scratch.gt_rows.data(), scratch.pred_rows.data(), rays);
+                      scratch.gt_rows.data(), pred_rows.data(), scratch.rays.data());
         const auto cast_end = std::chrono::steady_clock::now();
-        ProcessBlock(work, block, scratch.gt_rows.data(), scratch.pred_rows.data(),
-                     &partials_[block], &scratch);
+        for (size_t m = 0; m < entries_.size(); ++m) parts[m] = &entries_[m]->partials[block];
+        FrameWork block_work = work;
+        block_work.block = block;
+        ProcessBlock(block_work, parts.data(), &scratch);
         cast_seconds += std::chrono::duration<double>(cast_end - start).count();
         evaluate_seconds += Seconds(cast_end);
       }
     }
-    result_.rays_cast += rays[0] + rays[1];
+    // Each prediction's rays_cast counts the GT's rays too, as when evaluated alone.
+    for (const ThreadScratch& s : scratches_) {
+      for (size_t m = 0; m < entries_.size(); ++m) {
+        entries_[m]->result.rays_cast += s.rays[0] + s.rays[1 + m];
+        entries_[m]->result.gt_rays_cast += s.rays[0];
+      }
+    }
     *cast_seconds_out = cast_seconds;
     *evaluate_seconds_out = evaluate_seconds;
   }
 
   // Fixed-order reduction over the frame's blocks, then each defined EPE_{t:t+h,r} (a mean over
   // the frame's pixels, protocol 2.5) into the sums of the SSME_h means (protocol 2.6).
-  void AddFrameEpe(int block_first, int block_last) {
+  void AddFrameEpe(int block_first, int block_last, Entry* e) {
     std::vector<double> sum(static_cast<size_t>(num_regions_) * nh_, 0.0);
     std::vector<uint64_t> count(static_cast<size_t>(num_regions_) * nh_, 0);
     for (int block = block_first; block < block_last; ++block) {
-      const BlockPartial& part = partials_[block];
+      const BlockPartial& part = e->partials[block];
       for (size_t i = 0; i < sum.size(); ++i) {
         sum[i] += part.sum[i];
         count[i] += part.count[i];
       }
       for (int r = 0; r < num_regions_; ++r) {
-        gt_pixels_[r] += part.gt[r];
-        both_pixels_[r] += part.both[r];
+        e->gt_pixels[r] += part.gt[r];
+        e->both_pixels[r] += part.both[r];
       }
-      result_.pixel_windows += part.pixel_windows;
+      e->result.pixel_windows += part.pixel_windows;
     }
     for (size_t i = 0; i < sum.size(); ++i) {
       if (count[i] > 0) {
-        epe_sum_[i] += sum[i] / static_cast<double>(count[i]);
-        ++epe_frames_[i];
+        e->epe_sum[i] += sum[i] / static_cast<double>(count[i]);
+        ++e->epe_frames[i];
       }
     }
   }
 
-  const SsmeInput& input_;
+  const std::vector<uint32_t>& gt_vertex_regions_;
   const SsmeOptions& options_;
   const FrameSource& gt_;
-  const FrameSource& pred_;
   const size_t num_frames_;
   const int num_regions_;
   const uint32_t region_bits_;
@@ -1098,24 +1361,36 @@ class SsmeEvaluation {
   const int slots_;
   const int threads_;
   const SampleGrid grid_;
-  MeshRing gt_ring_, pred_ring_;
-  const bool concurrent_halves_;
+  MeshRing gt_ring_;
+  const int num_blocks_;
+  TrackedScene gt_tracked_{gt_.Triangles()};  // the GT's Embree scene, refitted frame to frame
+  RayTable gt_table_;
   GtTriangleRegions gt_triangles_;
-  // [region * N_H + h - 1]: the sum over frames t of the defined EPE_{t:t+h,r}, and their count.
-  std::vector<double> epe_sum_;
-  std::vector<int> epe_frames_;
-  std::vector<uint64_t> gt_pixels_, both_pixels_;  // coverage counts per region (protocol 2.8)
-  RayTable gt_table_, pred_table_;
+  std::vector<std::unique_ptr<Entry>> entries_;   // [m]; not moved: the rings keep references
+  std::vector<std::vector<size_t>> load_groups_;  // ring indices (0: GT, 1 + m: prediction m)
   std::vector<ThreadScratch> scratches_;
-  std::vector<BlockPartial> partials_;
-  SsmeSequenceResult result_;
+  SsmeSequenceResult::Timing timing_;
 };
 
 }  // namespace
 
+std::vector<SsmeSequenceResult> ComputeSsmeShared(const FrameSource& gt,
+                                                  const std::vector<SsmePrediction>& predictions,
+                                                  int width, int height,
+                                                  const std::vector<uint32_t>& gt_vertex_regions,
+                                                  const SsmeOptions& options) {
+  CheckSsmeInput(gt, predictions, width, height, options);
+  if (predictions.empty()) return {};
+  return SsmeEvaluation(gt, predictions, width, height, gt_vertex_regions, options).Run();
+}
+
 SsmeSequenceResult ComputeSsme(const SsmeInput& input, const SsmeOptions& options) {
-  CheckSsmeInput(input, options);
-  return SsmeEvaluation(input, options).Run();
+  if (input.gt == nullptr || input.pred == nullptr) {
+    throw std::invalid_argument("ComputeSsme: gt and pred sources are required");
+  }
+  return std::move(ComputeSsmeShared(*input.gt, {SsmePrediction{input.pred, input.regions}},
+                                     input.width, input.height, input.gt_vertex_regions,
+                                     options)[0]);
 }
 
 }  // namespace ssme

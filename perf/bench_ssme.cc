@@ -3,6 +3,9 @@
 // image), a ~5000-vertex prediction on a different triangulation with slightly wrong shape and
 // motion, 150 frames, N_H = 30. Frames are generated on demand (a FrameSource), so the peak RSS
 // shows the engine's own memory; --frames 600 shows that it does not grow with the sequence.
+// --entries M evaluates M predictions of the sequence in one ComputeSsmeShared pass (a benchmark
+// run scores M method entries on each GT sequence): the prediction above and M - 1 copies of it
+// with small, distinct errors of shape and motion.
 
 #include <embree3/rtcore.h>
 #include <fmt/format.h>
@@ -19,6 +22,8 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "core/sequence.h"
 #include "core/thread_policy.h"
@@ -132,10 +137,17 @@ double CpuSeconds() {
          1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
 }
 
+// VmHWM of /proc/self/status: the process's peak resident set, in MiB (0 if unreadable).
 double PeakRssMiB() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;  // Linux: kilobytes
+  std::FILE* status = std::fopen("/proc/self/status", "r");
+  if (status == nullptr) return 0;
+  char line[256];
+  double kib = 0;
+  while (std::fgets(line, sizeof line, status) != nullptr) {
+    if (std::sscanf(line, "VmHWM: %lf kB", &kib) == 1) break;
+  }
+  std::fclose(status);
+  return kib / 1024.0;
 }
 
 // What limits the ray-cast stage (--embree-only): the engine's rays of every frame cast with the
@@ -325,10 +337,15 @@ int main(int argc, char** argv) {
   app.add_option("--windows", windows, "N_H");
   app.add_option("--stride", stride, "pixel stride");
   app.add_option("--threads", threads, "thread counts to run, in order");
+  int entries = 1;
+  app.add_option("--entries", entries,
+                 "predictions evaluated against the GT in one shared pass: the benchmark's "
+                 "prediction and M - 1 copies of it with small, distinct errors")
+      ->check(CLI::PositiveNumber);
   bool embree_only = false;
   app.add_flag("--embree-only", embree_only,
                "after each run, time Embree alone on the run's rays (what limits the ray-cast "
-               "stage)");
+               "stage; one entry only)");
   int repeat = 1;
   app.add_option("--repeat", repeat,
                  "run the thread counts this many times, in turn, then print each count's "
@@ -339,24 +356,34 @@ int main(int argc, char** argv) {
                "instead of timing: per frame, compare the hits of the refitted scenes the SSME "
                "casts against those of fresh builds");
   CLI11_PARSE(app, argc, argv);
+  if (embree_only && entries != 1) {
+    fmt::print(stderr, "--embree-only times the rays of one prediction: use it with --entries 1\n");
+    return 2;
+  }
 
-  HeadModel gt_model(73, 100, 0.03, 0.20, 0.0);     // 7300 vertices, 14256 triangles
-  HeadModel pred_model(50, 100, 0.025, 0.19, 0.3);  // 5000 vertices, other triangulation
+  HeadModel gt_model(73, 100, 0.03, 0.20, 0.0);  // 7300 vertices, 14256 triangles
+  // 5000 vertices, other triangulation; entry k > 0 has slightly other shape and motion errors.
+  std::vector<HeadModel> pred_models;
+  for (int k = 0; k < entries; ++k) {
+    pred_models.emplace_back(50, 100, 0.025 + 0.001 * k, 0.19 - 0.002 * k, 0.3 + 0.05 * k);
+  }
   gt_model.Precompute();
-  pred_model.Precompute();
+  for (HeadModel& m : pred_models) m.Precompute();
+  const HeadModel& pred_model = pred_models[0];
   if (check_refit) {
     CheckRefit("GT", gt_model, frames, 2);
     CheckRefit("prediction", pred_model, frames, 2);
     return 0;
   }
-  const ProceduralSource gt(gt_model, frames), pred(pred_model, frames);
+  const ProceduralSource gt(gt_model, frames);
+  std::vector<ProceduralSource> preds;
+  for (const HeadModel& m : pred_models) preds.emplace_back(m, frames);
 
-  SsmeInput input;
-  input.gt = &gt;
-  input.pred = &pred;
-  input.width = kWidth;
-  input.height = kHeight;
-  input.regions = {{"face", true}, {"eyes", true}, {"nose", true}, {"mouth", true}, {"ears", true}};
+  const std::vector<SsmeRegionInput> regions = {
+      {"face", true}, {"eyes", true}, {"nose", true}, {"mouth", true}, {"ears", true}};
+  std::vector<SsmePrediction> predictions;
+  for (const ProceduralSource& p : preds) predictions.push_back({&p, regions});
+  std::vector<uint32_t> gt_vertex_regions;
   for (const auto& p : gt_model.params) {
     const double u = p.x(), w = p.y();
     uint32_t mask = 1;
@@ -364,14 +391,14 @@ int main(int argc, char** argv) {
     if (std::abs(u) < 0.2 && w > -0.2 && w < 0.3) mask |= 4;
     if (std::abs(u) < 0.5 && w > -0.6 && w < -0.3) mask |= 8;
     if (std::abs(u) > 1.2) mask |= 16;
-    input.gt_vertex_regions.push_back(mask);
+    gt_vertex_regions.push_back(mask);
   }
   fmt::print(
-      "image {}x{}, stride {}, GT {} vertices / {} triangles, prediction {} / {}, "
+      "image {}x{}, stride {}, GT {} vertices / {} triangles, {} prediction(s) of {} / {}, "
       "{} frames, N_H = {}\n",
-      kWidth, kHeight, stride, gt_model.params.size(), gt_model.triangles.size(),
+      kWidth, kHeight, stride, gt_model.params.size(), gt_model.triangles.size(), entries,
       pred_model.params.size(), pred_model.triangles.size(), frames, windows);
-  SsmeSequenceResult first;
+  std::vector<SsmeSequenceResult> first;
   struct Figures {
     std::vector<double> wall, cast, evaluate;  // s, M rays/s, G pixel-windows/s
   };
@@ -384,24 +411,32 @@ int main(int argc, char** argv) {
       options.num_threads = threads[run];
       const double cpu_start = CpuSeconds();
       const auto start = std::chrono::steady_clock::now();
-      const SsmeSequenceResult result = ComputeSsme(input, options);
+      const std::vector<SsmeSequenceResult> results =
+          ComputeSsmeShared(gt, predictions, kWidth, kHeight, gt_vertex_regions, options);
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const double cpu = CpuSeconds() - cpu_start;
+      // The rays given to Embree: the GT's once, each prediction's; the pixel-windows of all.
+      const SsmeSequenceResult& result = results[0];
+      uint64_t rays = result.gt_rays_cast, pixel_windows = 0;
+      for (const SsmeSequenceResult& r : results) {
+        rays += r.rays_cast - r.gt_rays_cast;
+        pixel_windows += r.pixel_windows;
+      }
       fmt::print(
-          "threads {}: wall {:.3f} s, {:.1f} M rays ({:.1f} M rays/s), {:.3f} G "
-          "pixel-windows ({:.3f} G/s), peak RSS {:.1f} MiB\n",
-          threads[run], wall, result.rays_cast * 1e-6, result.rays_cast * 1e-6 / wall,
-          result.pixel_windows * 1e-9, result.pixel_windows * 1e-9 / wall, PeakRssMiB());
+          "entries {}, threads {}: wall {:.3f} s ({:.3f} s per entry), {:.1f} M rays ({:.1f} M "
+          "rays/s), {:.3f} G pixel-windows ({:.3f} G/s), peak RSS {:.1f} MiB\n",
+          entries, threads[run], wall, wall / entries, rays * 1e-6, rays * 1e-6 / wall,
+          pixel_windows * 1e-9, pixel_windows * 1e-9 / wall, PeakRssMiB());
       fmt::print("  cpu {:.3f} s: {:.1f} M rays per cpu-s, {:.3f} G pixel-windows per cpu-s\n", cpu,
-                 result.rays_cast * 1e-6 / cpu, result.pixel_windows * 1e-9 / cpu);
+                 rays * 1e-6 / cpu, pixel_windows * 1e-9 / cpu);
       fmt::print(
           "  time: load {:.3f} s, scene build {:.3f} s, ray cast {:.3f} s, carry+compare "
           "{:.3f} s\n",
           result.timing.load, result.timing.build, result.timing.cast, result.timing.evaluate);
       // The throughput figures: each stage's work over that stage's wall time.
-      const double cast_rate = result.rays_cast * 1e-6 / result.timing.cast;
-      const double evaluate_rate = result.pixel_windows * 1e-9 / result.timing.evaluate;
+      const double cast_rate = rays * 1e-6 / result.timing.cast;
+      const double evaluate_rate = pixel_windows * 1e-9 / result.timing.evaluate;
       fmt::print("  stages: ray cast {:.1f} M rays/s, carry+compare {:.3f} G pixel-windows/s\n",
                  cast_rate, evaluate_rate);
       figures[run].wall.push_back(wall);
@@ -418,6 +453,14 @@ int main(int argc, char** argv) {
                    r.ssme_h.front() ? fmt::format("{:.6f}", *r.ssme_h.front()) : "null",
                    r.ssme_h.back() ? fmt::format("{:.6f}", *r.ssme_h.back()) : "null");
       }
+      if (results.size() > 1) {
+        std::string line;
+        for (size_t m = 1; m < results.size(); ++m) {
+          const auto& face = results[m].regions[0].ssme;
+          line += face ? fmt::format(" {:.6f}", *face) : std::string(" null");
+        }
+        fmt::print("  face ssme of entries 1..{}:{}\n", results.size() - 1, line);
+      }
       if (embree_only) {
         // Right after the run (the VM's speed drifts over minutes); it needs less memory than the
         // engine, so the peak RSS of later runs stays the engine's.
@@ -431,12 +474,15 @@ int main(int argc, char** argv) {
             100 * alone->seconds / result.timing.cast);
       }
       if (rep == 0 && run == 0) {
-        first = result;
+        first = results;
       } else {
-        bool same = first.regions.size() == result.regions.size();
-        for (size_t i = 0; same && i < result.regions.size(); ++i) {
-          same = first.regions[i].ssme_h == result.regions[i].ssme_h &&
-                 first.regions[i].both_pixels == result.regions[i].both_pixels;
+        bool same = true;
+        for (size_t m = 0; same && m < results.size(); ++m) {
+          same = first[m].regions.size() == results[m].regions.size();
+          for (size_t i = 0; same && i < results[m].regions.size(); ++i) {
+            same = first[m].regions[i].ssme_h == results[m].regions[i].ssme_h &&
+                   first[m].regions[i].both_pixels == results[m].regions[i].both_pixels;
+          }
         }
         fmt::print("  bit-identical to the first run: {}\n", same ? "yes" : "NO");
         if (!same) return 1;
@@ -454,13 +500,14 @@ int main(int argc, char** argv) {
       const Figures& f = figures[run];
       const auto w = spread(f.wall), c = spread(f.cast), e = spread(f.evaluate);
       fmt::print(
-          "threads {}, {} runs (min / median / max): wall {:.3f} / {:.3f} / {:.3f} s, ray cast "
-          "{:.1f} / {:.1f} / {:.1f} M rays/s, carry+compare {:.3f} / {:.3f} / {:.3f} G "
-          "pixel-windows/s\n",
-          threads[run], f.wall.size(), w[0], w[1], w[2], c[0], c[1], c[2], e[0], e[1], e[2]);
-      // The README's targets are for this configuration: 2 threads, the whole sequence at full
-      // resolution.
-      if (threads[run] == 2 && frames == 150 && windows == 30 && stride == 1) {
+          "entries {}, threads {}, {} runs (min / median / max): wall {:.3f} / {:.3f} / {:.3f} s "
+          "({:.3f} / {:.3f} / {:.3f} s per entry), ray cast {:.1f} / {:.1f} / {:.1f} M rays/s, "
+          "carry+compare {:.3f} / {:.3f} / {:.3f} G pixel-windows/s\n",
+          entries, threads[run], f.wall.size(), w[0], w[1], w[2], w[0] / entries, w[1] / entries,
+          w[2] / entries, c[0], c[1], c[2], e[0], e[1], e[2]);
+      // The README's targets are for this configuration: 2 threads, one entry, the whole sequence
+      // at full resolution.
+      if (threads[run] == 2 && entries == 1 && frames == 150 && windows == 30 && stride == 1) {
         auto count = [](const std::vector<double>& x, auto meets) {
           return std::count_if(x.begin(), x.end(), meets);
         };

@@ -6,6 +6,10 @@ ssme_add_unit_tests(metrics DEPS ssme_metrics ssme_io
 ssme_add_test(metrics_ssme_test
               SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ssme_test.cc ${CMAKE_CURRENT_SOURCE_DIR}/ssme_reference.cc
               DEPS ssme_metrics ssme_io)
+# One shared pass over M predictions against a ComputeSsme call per prediction.
+ssme_add_test(metrics_ssme_shared_test
+              SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ssme_shared_test.cc
+              DEPS ssme_metrics ssme_io)
 # Likewise the brute-force evaluation of protocol 3 (chamfer_reference.cc) with the CD tests.
 ssme_add_test(metrics_chamfer_test
               SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/chamfer_test.cc

@@ -1,6 +1,6 @@
-// Analytic checks of the SSME engine (protocol 2). Scenes are planes under a pinhole
-// camera with f = 128 at depth 16 (one pixel = 1/8 world unit, so grid vertices and translations
-// are exact in float), or screen-space (orthographic) meshes.
+// Analytic checks of the SSME engine (protocol 2). Scenes (ssme_scenes.h) are planes under a
+// pinhole camera with f = 128 at depth 16 (one pixel = 1/8 world unit, so grid vertices and
+// translations are exact in float), or screen-space (orthographic) meshes.
 
 #include "metrics/ssme.h"
 
@@ -14,83 +14,26 @@
 
 #include "core/error.h"
 #include "metrics/raycast.h"
+#include "ssme_scenes.h"
 
 namespace ssme {
 namespace {
 
-constexpr int kW = 64, kH = 48;
-constexpr double kF = 128, kCx = 31.5, kCy = 23.5, kZ = 16;
-
-PinholeCamera Cam() {
-  PinholeCamera c;
-  c.fx = c.fy = kF;
-  c.cx = kCx;
-  c.cy = kCy;
-  return c;
-}
-
-struct Grid {
-  std::vector<Eigen::Vector3d> local;  // (x, y, 0) on the plane
-  std::vector<Triangle> tris;
-};
-
-// nx x ny vertices over [x0, x1] x [y0, y1]; `flip` picks the other cell diagonal.
-Grid MakeGrid(int nx, int ny, double x0, double x1, double y0, double y1, bool flip = false,
-              uint32_t first = 0) {
-  Grid g;
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      g.local.emplace_back(x0 + (x1 - x0) * i / (nx - 1), y0 + (y1 - y0) * j / (ny - 1), 0);
-    }
-  }
-  for (int j = 0; j + 1 < ny; ++j) {
-    for (int i = 0; i + 1 < nx; ++i) {
-      const uint32_t a = first + j * nx + i, b = a + 1, c = a + nx, d = c + 1;
-      if (flip) {
-        g.tris.push_back({a, b, c});
-        g.tris.push_back({b, d, c});
-      } else {
-        g.tris.push_back({a, b, d});
-        g.tris.push_back({a, d, c});
-      }
-    }
-  }
-  return g;
-}
-
-Grid Concat(const Grid& a, const Grid& b) {
-  Grid g = a;
-  const uint32_t n = static_cast<uint32_t>(a.local.size());
-  g.local.insert(g.local.end(), b.local.begin(), b.local.end());
-  for (Triangle t : b.tris) g.tris.push_back({t[0] + n, t[1] + n, t[2] + n});
-  return g;
-}
-
-using Motion = std::function<Eigen::Vector3d(const Eigen::Vector3d& local, int t, int vertex)>;
-
-// A source of F frames: vertex i at frame t = motion(local_i, t, i), all with `camera`;
-// frames listed in `missing` are absent.
-InMemoryFrameSource MakeSource(const Grid& grid, int frames, const Motion& motion,
-                               const Camera& camera, const std::vector<int>& missing = {}) {
-  std::vector<std::optional<MeshFrame>> out(frames);
-  for (int t = 0; t < frames; ++t) {
-    if (std::find(missing.begin(), missing.end(), t) != missing.end()) continue;
-    MeshFrame f;
-    f.camera = camera;
-    for (size_t i = 0; i < grid.local.size(); ++i) {
-      f.vertices.push_back(motion(grid.local[i], t, static_cast<int>(i)).cast<float>());
-    }
-    out[t] = std::move(f);
-  }
-  return InMemoryFrameSource(grid.tris, std::move(out));
-}
-
-// A plane at depth kZ translating along x by `px` pixels per frame (plus `offset` in world).
-Motion Translate(double px, Eigen::Vector3d offset = Eigen::Vector3d::Zero()) {
-  return [=](const Eigen::Vector3d& x, int t, int) -> Eigen::Vector3d {
-    return Eigen::Vector3d(x.x() + t * px * kZ / kF, x.y(), kZ) + offset;
-  };
-}
+using test::BigPlane;
+using test::Cam;
+using test::Concat;
+using test::Grid;
+using test::kCx;
+using test::kCy;
+using test::kF;
+using test::kH;
+using test::kW;
+using test::kZ;
+using test::MakeGrid;
+using test::MakeSource;
+using test::Motion;
+using test::Rotate;
+using test::Translate;
 
 SsmeSequenceResult Run(const FrameSource& gt, const FrameSource& pred, SsmeOptions options,
                        std::vector<uint32_t> masks = {},
@@ -111,9 +54,6 @@ SsmeOptions Opts(int windows) {
   o.num_windows = windows;
   return o;
 }
-
-// A plane that covers the whole image for moderate motions.
-Grid BigPlane(int n = 9, bool flip = false) { return MakeGrid(n, n, -8, 8, -8, 8, flip); }
 
 TEST_CASE("identical GT and prediction give zero", "[ssme]") {
   const Grid g = BigPlane();
@@ -195,14 +135,6 @@ double MeanRadius(int stride) {
     for (int a = 0; a < grid.cols; ++a) sum += std::hypot(grid.U(a) - kCx, grid.V(b) - kCy);
   }
   return sum / grid.Size();
-}
-
-Motion Rotate(double omega) {
-  return [=](const Eigen::Vector3d& x, int t, int) {
-    const double a = omega * t;
-    return Eigen::Vector3d(std::cos(a) * x.x() - std::sin(a) * x.y(),
-                           std::sin(a) * x.x() + std::cos(a) * x.y(), kZ);
-  };
 }
 
 TEST_CASE("rotation about the optical axis: 2 |r| sin(h dw / 2)", "[ssme]") {
