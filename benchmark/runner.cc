@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <map>
 #include <set>
+#include <stdexcept>
 #include <tuple>
 
 #include "benchmark/aggregate.h"
@@ -280,7 +281,8 @@ RunPlan PlanRun(const RunOptions& options) {
   });
   std::vector<std::string> strict_problems;
   for (size_t e = 0; e < plan.entries.size(); ++e) {
-    for (size_t s : sequence_order) {
+    for (size_t rank = 0; rank < sequence_order.size(); ++rank) {
+      const size_t s = sequence_order[rank];
       PlannedPair pair;
       pair.entry = e;
       pair.sequence = s;
@@ -300,8 +302,9 @@ RunPlan PlanRun(const RunOptions& options) {
                                            foreign_of_folder[plan.entries[e].dir]));
       }
       pair.key = ComputePairKey(plan.gt, s, plan.entries[e], plan.config);
-      pair.in_shard =
-          (plan.pairs.size() % options.shard_count) == static_cast<size_t>(options.shard_index);
+      // Whole sequences per shard, so that a shard evaluates all entries of a sequence in shared
+      // passes (protocol 6.9).
+      pair.in_shard = rank % options.shard_count == static_cast<size_t>(options.shard_index);
       if (plan.config.strict && !pair.missing_frames.empty()) {
         strict_problems.push_back(fmt::format(
             "{}/{}: {} missing frames ({})", plan.entries[e].method.id, sequence.definition.id,
@@ -425,43 +428,65 @@ void PrintPlan(const RunPlan& plan, std::ostream& out) {
   out << std::flush;
 }
 
+namespace {
+
+// The prediction-independent inputs of protocol 2 for a sequence: the run's windows, stride and
+// coverage floor, the --heatmaps frames inside the sequence, and the flows for the .flo export.
+SsmeOptions SsmeOptionsFor(const RunPlan& plan, const GtSequence& sequence, int threads,
+                           int flow_h) {
+  const EvalConfig& config = plan.config;
+  SsmeOptions options;
+  options.num_windows = config.num_windows;
+  options.stride = config.stride;
+  options.min_coverage = config.min_coverage;
+  options.num_threads = threads;
+  options.flow_h = flow_h;  // flows for the .flo export; no number depends on it
+  for (int frame : config.heatmap_frames) {
+    if (static_cast<size_t>(frame) < sequence.source->NumFrames()) {
+      options.error_map_frames.push_back(frame);
+    }
+  }
+  return options;
+}
+
+// The GT's regions, each with whether the entry's topology models it (protocol 2.9).
+std::vector<SsmeRegionInput> RegionInputsOf(const RunPlan& plan, const MethodEntry& entry) {
+  std::vector<SsmeRegionInput> regions;
+  for (const std::string& name : plan.region_names) {
+    regions.push_back({name, entry.topology.HasRegion(name)});
+  }
+  return regions;
+}
+
+// A GT that no sample pixel sees in any frame (camera behind the mesh or looking away) leaves
+// nothing to measure: invalid input (docs/reliability.md), not a row of nulls.
+void CheckGtSeen(const RunPlan& plan, const GtSequence& sequence, const SsmeSequenceResult& ssme) {
+  uint64_t gt_pixels = 0;
+  for (const SsmeRegionResult& region : ssme.regions) gt_pixels += region.gt_pixels;
+  if (gt_pixels != 0) return;
+  throw InputError(fmt::format(
+      "{}: sequence \"{}\": the GT mesh covers no sample pixel of camera \"{}\" in any of its {} "
+      "frames (camera behind the mesh or looking away? check {}/KRT)",
+      (fs::path(plan.gt.dir) / "benchmark.json").string(), sequence.definition.id,
+      sequence.definition.camera, sequence.source->NumFrames(),
+      (fs::path(plan.gt.dir) / sequence.definition.subject).string()));
+}
+
+}  // namespace
+
 // Protocol 2 on one pair; InputError when the GT covers no sample pixel in any frame.
 SsmeSequenceResult EvaluateSsme(const RunPlan& plan, const MethodEntry& entry,
                                 const GtSequence& sequence, const PredictionSequence& prediction,
                                 int threads, int flow_h) {
-  const EvalConfig& config = plan.config;
-  const size_t num_frames = sequence.source->NumFrames();
   SsmeInput input;
   input.gt = sequence.source.get();
   input.pred = prediction.source.get();
   input.width = plan.gt.definition.width;
   input.height = plan.gt.definition.height;
   input.gt_vertex_regions = plan.gt.topology.VertexRegionMasks();
-  for (const std::string& name : plan.region_names) {
-    input.regions.push_back({name, entry.topology.HasRegion(name)});
-  }
-  SsmeOptions ssme_options;
-  ssme_options.num_windows = config.num_windows;
-  ssme_options.stride = config.stride;
-  ssme_options.min_coverage = config.min_coverage;
-  ssme_options.num_threads = threads;
-  ssme_options.flow_h = flow_h;  // flows for the .flo export; no number depends on it
-  for (int frame : config.heatmap_frames) {
-    if (static_cast<size_t>(frame) < num_frames) ssme_options.error_map_frames.push_back(frame);
-  }
-  SsmeSequenceResult ssme = ComputeSsme(input, ssme_options);
-  // A GT that no sample pixel sees in any frame (camera behind the mesh or looking away) leaves
-  // nothing to measure: invalid input (docs/reliability.md), not a row of nulls.
-  uint64_t gt_pixels = 0;
-  for (const SsmeRegionResult& region : ssme.regions) gt_pixels += region.gt_pixels;
-  if (gt_pixels == 0) {
-    throw InputError(fmt::format(
-        "{}: sequence \"{}\": the GT mesh covers no sample pixel of camera \"{}\" in any of its {} "
-        "frames (camera behind the mesh or looking away? check {}/KRT)",
-        (fs::path(plan.gt.dir) / "benchmark.json").string(), sequence.definition.id,
-        sequence.definition.camera, num_frames,
-        (fs::path(plan.gt.dir) / sequence.definition.subject).string()));
-  }
+  input.regions = RegionInputsOf(plan, entry);
+  SsmeSequenceResult ssme = ComputeSsme(input, SsmeOptionsFor(plan, sequence, threads, flow_h));
+  CheckGtSeen(plan, sequence, ssme);
   return ssme;
 }
 
@@ -696,14 +721,15 @@ std::vector<std::string> ExportFiles(const RunPlan& plan, const PlannedPair& pai
   return files;
 }
 
-SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int threads,
-                            const ExportOptions& exports, const std::string& out_dir) {
+namespace {
+
+// A pair's record once its SSME is known: the SSME figures, the CD, the error maps and the
+// exports.
+SequenceResult FinishPair(const RunPlan& plan, const PlannedPair& pair,
+                          const PredictionSequence& prediction, const SsmeSequenceResult& ssme,
+                          int threads, const ExportOptions& exports, const std::string& out_dir) {
   const MethodEntry& entry = plan.entries.at(pair.entry);
   const GtSequence& sequence = plan.gt.sequences.at(pair.sequence);
-  const PredictionSequence prediction =
-      OpenPrediction(entry, plan.gt, pair.sequence, plan.config.strict);
-  const SsmeSequenceResult ssme =
-      EvaluateSsme(plan, entry, sequence, prediction, threads, exports.flo ? exports.flow_h : 0);
   SequenceResult result = SequenceRecord(plan, pair.sequence, prediction, ssme);
   AddCd(plan, entry, sequence, prediction, threads, &result);
   result.error_maps = RenderErrorMaps(plan, entry.method, sequence, ssme.error_maps, threads);
@@ -711,6 +737,120 @@ SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int th
     WriteExports(plan, entry, sequence, prediction, ssme.error_maps, exports, out_dir, threads);
   }
   return result;
+}
+
+int FlowHOf(const ExportOptions& exports) { return exports.flo ? exports.flow_h : 0; }
+
+}  // namespace
+
+SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int threads,
+                            const ExportOptions& exports, const std::string& out_dir) {
+  const MethodEntry& entry = plan.entries.at(pair.entry);
+  const GtSequence& sequence = plan.gt.sequences.at(pair.sequence);
+  const PredictionSequence prediction =
+      OpenPrediction(entry, plan.gt, pair.sequence, plan.config.strict);
+  const SsmeSequenceResult ssme =
+      EvaluateSsme(plan, entry, sequence, prediction, threads, FlowHOf(exports));
+  return FinishPair(plan, pair, prediction, ssme, threads, exports, out_dir);
+}
+
+size_t SharedPassBytes(const RunPlan& plan, const PlannedPair& pair, const ExportOptions& exports) {
+  const EvalConfig& config = plan.config;
+  // metrics/ssme.cc: a ring of max(N_H + 1, 32) slots, 2 slots + 8 doubles per coordinate.
+  const size_t slots = std::max(config.num_windows + 1, 32);
+  const size_t ring = static_cast<size_t>(plan.entries.at(pair.entry).topology.num_vertices) * 3 *
+                      (2 * slots + 8) * sizeof(double);
+  const SampleGrid grid(plan.gt.definition.width, plan.gt.definition.height, config.stride);
+  const size_t map_bytes =
+      grid.Size() * (sizeof(float) + sizeof(int) + (exports.flo ? 4 * sizeof(float) : 0));
+  size_t maps = 0;
+  const size_t num_frames = plan.gt.sequences.at(pair.sequence).source->NumFrames();
+  std::set<int> frames;
+  for (int frame : config.heatmap_frames) {
+    if (static_cast<size_t>(frame) < num_frames && frames.insert(frame).second) ++maps;
+  }
+  return ring + maps * map_bytes;
+}
+
+std::vector<std::vector<size_t>> SharedPassGroups(const RunPlan& plan,
+                                                  const std::vector<size_t>& pairs,
+                                                  const ExportOptions& exports) {
+  std::vector<std::vector<size_t>> groups;
+  size_t bytes = 0;
+  for (size_t index : pairs) {
+    const size_t need = SharedPassBytes(plan, plan.pairs.at(index), exports);
+    if (groups.empty() || groups.back().size() == kMaxSharedEntries ||
+        bytes + need > kSharedPassBudget) {
+      groups.emplace_back();
+      bytes = 0;
+    }
+    groups.back().push_back(index);
+    bytes += need;
+  }
+  return groups;
+}
+
+std::vector<PairOutcome> EvaluateSharedPass(const RunPlan& plan, const std::vector<size_t>& group,
+                                            int threads, const ExportOptions& exports,
+                                            const std::string& out_dir) {
+  std::vector<PairOutcome> outcomes(group.size());
+  if (group.empty()) return outcomes;
+  if (group.size() == 1) {
+    try {
+      outcomes[0].result = EvaluatePair(plan, plan.pairs.at(group[0]), threads, exports, out_dir);
+    } catch (const InputError& e) {
+      outcomes[0].problem = e.what();
+    }
+    return outcomes;
+  }
+  const GtSequence& sequence = plan.gt.sequences.at(plan.pairs.at(group[0]).sequence);
+  // Each prediction is opened once; one that cannot be fails its pair only.
+  std::vector<std::optional<PredictionSequence>> predictions(group.size());
+  std::vector<size_t> opened;
+  std::vector<SsmePrediction> inputs;
+  for (size_t j = 0; j < group.size(); ++j) {
+    const PlannedPair& pair = plan.pairs.at(group[j]);
+    if (pair.sequence != plan.pairs.at(group[0]).sequence) {
+      throw std::invalid_argument("EvaluateSharedPass: pairs of different sequences");
+    }
+    try {
+      predictions[j] =
+          OpenPrediction(plan.entries.at(pair.entry), plan.gt, pair.sequence, plan.config.strict);
+    } catch (const InputError& e) {
+      outcomes[j].problem = e.what();
+      continue;
+    }
+    opened.push_back(j);
+    inputs.push_back(
+        {predictions[j]->source.get(), RegionInputsOf(plan, plan.entries.at(pair.entry))});
+  }
+  if (opened.empty()) return outcomes;
+  std::vector<SsmeSequenceResult> ssme;
+  try {
+    ssme = ComputeSsmeShared(*sequence.source, inputs, plan.gt.definition.width,
+                             plan.gt.definition.height, plan.gt.topology.VertexRegionMasks(),
+                             SsmeOptionsFor(plan, sequence, threads, FlowHOf(exports)));
+  } catch (const InputError&) {
+    // Invalid input somewhere in the pass: each pair alone, so that each failure is its own pair's
+    // message, as in a run of that pair alone (protocol 6.8).
+    ssme.clear();
+  }
+  for (size_t k = 0; k < opened.size(); ++k) {
+    const size_t j = opened[k];
+    const PlannedPair& pair = plan.pairs.at(group[j]);
+    try {
+      if (ssme.empty()) {
+        outcomes[j].result = EvaluatePair(plan, pair, threads, exports, out_dir);
+      } else {
+        CheckGtSeen(plan, sequence, ssme[k]);
+        outcomes[j].result =
+            FinishPair(plan, pair, *predictions[j], ssme[k], threads, exports, out_dir);
+      }
+    } catch (const InputError& e) {
+      outcomes[j].problem = e.what();
+    }
+  }
+  return outcomes;
 }
 
 std::string FailuresPath(const std::string& out_dir) {
@@ -758,13 +898,15 @@ EvaluateStats EvaluatePairs(const RunPlan& plan, const RunOptions& options,
   Progress progress(progress_stream, Progress::ModeFor(options.quiet, stderr), total_work,
                     total_items);
   EvaluateStats stats;
-  for (const PlannedPair& pair : plan.pairs) {
+  // The pairs without a valid record, per sequence in order of first appearance: the entries of
+  // one sequence are evaluated in shared passes (SharedPassGroups).
+  std::vector<std::pair<size_t, std::vector<size_t>>> to_evaluate;
+  for (size_t index = 0; index < plan.pairs.size(); ++index) {
+    const PlannedPair& pair = plan.pairs[index];
     if (!pair.in_shard) continue;
     const MethodInfo& method = plan.entries[pair.entry].method;
     const std::string& sequence_id = plan.gt.sequences[pair.sequence].definition.id;
-    const std::string label = method.id + "/" + sequence_id;
     const std::string path = CacheFilePath(options.out_dir, method.id, sequence_id);
-    progress.Begin(label);
     bool cached = false;
     try {
       const std::optional<CacheRecord> record = ReadCacheRecord(path);
@@ -780,27 +922,58 @@ EvaluateStats EvaluatePairs(const RunPlan& plan, const RunOptions& options,
         cached = cached && fs::is_regular_file(fs::path(options.out_dir) / file, ec);
       }
     }
-    if (!cached) {
-      CacheRecord record;
-      record.key = pair.key;
-      record.entry_id = method.id;
-      record.sequence_id = sequence_id;
-      // A pair whose inputs fail does not stop the others (protocol 6.8): it gets no record, so
-      // the run cannot be assembled, and a fixed rerun evaluates only it.
-      try {
-        record.result = EvaluatePair(plan, pair, options.threads, options.exports, options.out_dir);
-      } catch (const InputError& e) {
-        stats.failures.push_back({method.id, method.name, sequence_id, e.what()});
-        progress.Finish(label, static_cast<double>(pair.num_frames), false);
-        continue;
-      }
-      WriteCacheRecord(path, record, plan.region_names);
-      ++stats.computed;
-    } else {
+    if (cached) {
       ++stats.cached;
+      const std::string label = method.id + "/" + sequence_id;
+      progress.Begin(label);
+      progress.Finish(label, static_cast<double>(pair.num_frames), true);
+      continue;
     }
-    progress.Finish(label, static_cast<double>(pair.num_frames), cached);
+    auto it = std::find_if(to_evaluate.begin(), to_evaluate.end(),
+                           [&](const auto& item) { return item.first == pair.sequence; });
+    if (it == to_evaluate.end()) {
+      to_evaluate.emplace_back(pair.sequence, std::vector<size_t>{});
+      it = std::prev(to_evaluate.end());
+    }
+    it->second.push_back(index);
   }
+  std::vector<std::pair<size_t, PairFailure>> failures;  // with their pair's index
+  for (const auto& [sequence_index, pairs] : to_evaluate) {
+    const std::string& sequence_id = plan.gt.sequences[sequence_index].definition.id;
+    for (const std::vector<size_t>& group : SharedPassGroups(plan, pairs, options.exports)) {
+      const auto label_of = [&](size_t index) {
+        return plan.entries[plan.pairs[index].entry].method.id + "/" + sequence_id;
+      };
+      progress.Begin(group.size() == 1 ? label_of(group[0])
+                                       : fmt::format("{} ({} entries)", sequence_id, group.size()));
+      std::vector<PairOutcome> outcomes =
+          EvaluateSharedPass(plan, group, options.threads, options.exports, options.out_dir);
+      for (size_t j = 0; j < group.size(); ++j) {
+        const PlannedPair& pair = plan.pairs[group[j]];
+        const MethodInfo& method = plan.entries[pair.entry].method;
+        // A pair whose inputs fail does not stop the others (protocol 6.8): it gets no record,
+        // so the run cannot be assembled, and a fixed rerun evaluates only it.
+        if (outcomes[j].result) {
+          CacheRecord record;
+          record.key = pair.key;
+          record.entry_id = method.id;
+          record.sequence_id = sequence_id;
+          record.result = std::move(*outcomes[j].result);
+          WriteCacheRecord(CacheFilePath(options.out_dir, method.id, sequence_id), record,
+                           plan.region_names);
+          ++stats.computed;
+        } else {
+          failures.push_back(
+              {group[j], {method.id, method.name, sequence_id, std::move(outcomes[j].problem)}});
+        }
+        // The pass's time is the first pair's; the sum over the pairs stays the wall time.
+        progress.Finish(label_of(group[j]), static_cast<double>(pair.num_frames), false);
+      }
+    }
+  }
+  std::sort(failures.begin(), failures.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (auto& [index, failure] : failures) stats.failures.push_back(std::move(failure));
   progress.Done();
   WriteFailures(options.out_dir, stats.failures);
   return stats;

@@ -6,13 +6,15 @@
 // per-entry results with the protocol 4 aggregate. Rendering (JSON files, tables, HTML) is
 // reports/'s.
 //
-// Work split: the pairs are sorted by (entry id, sequence id); shard i of N evaluates
-// the pairs whose index k in that order has k mod N == i. Each run writes the plan of the whole run
+// Work split (protocol 6.9): the pairs are sorted by (entry id, sequence id) and the sequences by
+// id; shard i of N evaluates the pairs of the sequences whose rank k has k mod N == i, so that
+// the entries of a sequence share its passes. Each run writes the plan of the whole run
 // to <out>/cache/manifest.json ("ssme-manifest/1": benchmark, config, regions, entries, pairs with
 // their cache keys), identical for every shard of one run. AssembleResults reads manifests and
 // cache records from one or more output folders, so a single run and a merge of shards go through
 // the same code and produce the same bytes.
 
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -106,6 +108,37 @@ SequenceResult EvaluatePair(const RunPlan& plan, const PlannedPair& pair, int th
 // The export files of a pair (ExportOptions), relative to the output folder.
 std::vector<std::string> ExportFiles(const RunPlan& plan, const PlannedPair& pair,
                                      const ExportOptions& exports);
+
+// One pass per sequence (protocol 6.9): the entries of a sequence are evaluated together with
+// ComputeSsmeShared, whose results are bit-identical to EvaluatePair's, in groups of at most
+// kMaxSharedEntries entries whose estimated memory (SharedPassBytes) stays within
+// kSharedPassBudget.
+constexpr size_t kMaxSharedEntries = 16;
+constexpr size_t kSharedPassBudget = size_t{512} << 20;
+
+// What a pair adds to a shared pass: its prediction's ring of N_H + 1 frames of vertices and its
+// error maps of the --heatmaps frames.
+size_t SharedPassBytes(const RunPlan& plan, const PlannedPair& pair, const ExportOptions& exports);
+
+// `pairs` (indices into plan.pairs, of one sequence) split, in order, into the groups of shared
+// passes.
+std::vector<std::vector<size_t>> SharedPassGroups(const RunPlan& plan,
+                                                  const std::vector<size_t>& pairs,
+                                                  const ExportOptions& exports);
+
+// One pair's outcome: its result, or the message of the InputError its evaluation met.
+struct PairOutcome {
+  std::optional<SequenceResult> result;
+  std::string problem;
+};
+
+// The pairs `group` (indices into plan.pairs, all of one sequence) in one shared pass, then each
+// pair's CD, error maps and exports, as EvaluatePair. A prediction that cannot be opened fails its
+// pair only; when the pass meets invalid input, each pair is evaluated alone, so that every
+// failure carries its own pair's message (protocol 6.8).
+std::vector<PairOutcome> EvaluateSharedPass(const RunPlan& plan, const std::vector<size_t>& group,
+                                            int threads, const ExportOptions& exports = {},
+                                            const std::string& out_dir = "");
 
 // A pair whose evaluation met invalid input (a collapsed predicted frame, a mesh that does not
 // parse): protocol 6.8.

@@ -226,8 +226,8 @@ int EvaluateFromCommandLine(int argc, char** argv) {
                  "threads (0: all cores); results do not depend on it")
       ->capture_default_str();
   app.add_option("--shard", shard,
-                 "i/N: evaluate only pairs k with k mod N == i (0-based) and write the cache; "
-                 "combine with `ssme_eval merge`")
+                 "i/N: evaluate only the sequences of rank k mod N == i (0-based; all their "
+                 "entries) and write the cache; combine with `ssme_eval merge`")
       ->capture_default_str();
   app.add_flag("--strict", options.config.strict, "missing predicted frames are an error (exit 3)");
   app.add_option("--heatmaps", heatmaps,

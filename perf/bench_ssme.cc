@@ -518,6 +518,13 @@ int main(int argc, char** argv) {
             count(f.cast, [](double x) { return x >= 100.0; }),
             count(f.evaluate, [](double x) { return x >= 1.0; }));
       }
+      // The SSME part of the full benchmark (the paper's Table 2: 86 sequences x 15 entries) at
+      // this median cost per entry; a run evaluates a sequence's entries in passes of up to 16
+      // (protocol 6.9), so --entries near 15 is the estimate's basis. CD is not included.
+      if (frames == 150 && windows == 30 && stride == 1) {
+        fmt::print("  projected SSME of the full benchmark (86 x 15 pairs): {:.2f} h\n",
+                   86 * 15 * (w[1] / entries) / 3600);
+      }
     }
   }
   return 0;

@@ -492,11 +492,28 @@ TEST_CASE("Shards + merge are byte-identical to a single run (any thread count)"
     CHECK_FALSE(fs::exists(dir / "leaderboard.json"));  // shards write only the cache
     shard_dirs.push_back(dir.string());
   }
+  // Shards own whole sequences (protocol 6.9): the tiny tree's two sequences go to shards 0 and
+  // 1, every entry of each; shard 2 owns none.
+  std::vector<std::set<std::string>> sequences_of(3);
+  std::vector<size_t> records(3, 0);
+  for (int i = 0; i < 3; ++i) {
+    for (const auto& item : fs::recursive_directory_iterator(fs::path(shard_dirs[i]) / "cache")) {
+      if (!item.is_regular_file() || item.path().filename() == "manifest.json") continue;
+      sequences_of[i].insert(item.path().stem().string());
+      ++records[i];
+    }
+  }
+  CHECK(sequences_of[0].size() == 1);
+  CHECK(sequences_of[1].size() == 1);
+  CHECK(sequences_of[0] != sequences_of[1]);
+  CHECK(records[0] == records[1]);
+  CHECK(records[0] > 1);
+  CHECK(records[2] == 0);
   const fs::path merged = kWork / "tiny_merged";
   fs::remove_all(merged);
   // An incomplete merge is an input error naming the missing pairs.
   const RunResult partial =
-      Run(fmt::format("merge {} {} --out {}", shard_dirs[0], shard_dirs[1], merged.string()));
+      Run(fmt::format("merge {} {} --out {}", shard_dirs[0], shard_dirs[2], merged.string()));
   CHECK(partial.code == 3);
   CHECK(partial.err.find("have no result") != std::string::npos);
   const RunResult merge = Run(fmt::format("merge {} {} {} --out {}", shard_dirs[0], shard_dirs[1],
