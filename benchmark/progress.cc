@@ -31,8 +31,21 @@ void Progress::Begin(const std::string& label) {
 }
 
 void Progress::Finish(const std::string& label, double work, bool cached) {
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - item_start_).count();
+  Record(label, work, cached,
+         std::chrono::duration<double>(std::chrono::steady_clock::now() - item_start_).count());
+}
+
+void Progress::FinishPass(const std::vector<std::string>& labels, const std::vector<double>& work,
+                          double seconds) {
+  double total = 0;
+  for (double w : work) total += w;
+  for (size_t i = 0; i < labels.size(); ++i) {
+    const double share = total > 0 ? work.at(i) / total : 1.0 / static_cast<double>(labels.size());
+    Record(labels[i], work.at(i), false, seconds * share);
+  }
+}
+
+void Progress::Record(const std::string& label, double work, bool cached, double seconds) {
   done_work_ += work;
   ++done_items_;
   if (!cached) {

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <ostream>
 #include <string>
+#include <vector>
 
 namespace ssme {
 
@@ -25,10 +26,16 @@ class Progress {
   void Begin(const std::string& label);
   // A pair finished: `work` frames, computed (false) or taken from the cache (true).
   void Finish(const std::string& label, double work, bool cached);
+  // The pairs `labels` of one shared pass (protocol 6.9) finished, `seconds` after its Begin: each
+  // is counted as computed in `seconds` split in proportion to its work, so that the rate and the
+  // ETA are those of the pairs timed one by one.
+  void FinishPass(const std::vector<std::string>& labels, const std::vector<double>& work,
+                  double seconds);
   // Ends the bar line.
   void Done();
 
  private:
+  void Record(const std::string& label, double work, bool cached, double seconds);
   void Draw(const std::string& label);
   double Elapsed() const;
 

@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -946,8 +947,11 @@ EvaluateStats EvaluatePairs(const RunPlan& plan, const RunOptions& options,
       };
       progress.Begin(group.size() == 1 ? label_of(group[0])
                                        : fmt::format("{} ({} entries)", sequence_id, group.size()));
+      const auto start = std::chrono::steady_clock::now();
       std::vector<PairOutcome> outcomes =
           EvaluateSharedPass(plan, group, options.threads, options.exports, options.out_dir);
+      std::vector<std::string> labels;
+      std::vector<double> work;
       for (size_t j = 0; j < group.size(); ++j) {
         const PlannedPair& pair = plan.pairs[group[j]];
         const MethodInfo& method = plan.entries[pair.entry].method;
@@ -966,9 +970,12 @@ EvaluateStats EvaluatePairs(const RunPlan& plan, const RunOptions& options,
           failures.push_back(
               {group[j], {method.id, method.name, sequence_id, std::move(outcomes[j].problem)}});
         }
-        // The pass's time is the first pair's; the sum over the pairs stays the wall time.
-        progress.Finish(label_of(group[j]), static_cast<double>(pair.num_frames), false);
+        labels.push_back(label_of(group[j]));
+        work.push_back(static_cast<double>(pair.num_frames));
       }
+      progress.FinishPass(
+          labels, work,
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
   }
   std::sort(failures.begin(), failures.end(),

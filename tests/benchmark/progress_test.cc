@@ -46,3 +46,15 @@ TEST_CASE("Plain mode prints one line per pair, quiet prints nothing") {
   CHECK(bar.str().find("\r[") == 0);
   CHECK(bar.str().find("100%") != std::string::npos);
 }
+
+TEST_CASE("A shared pass splits its time over its pairs by their work") {
+  std::ostringstream out;
+  Progress p(out, Progress::Mode::kPlain, 80, 3);
+  p.Begin("s (2 entries)");
+  p.FinishPass({"a/s", "b/s"}, {10, 30}, 40.0);
+  const std::string text = out.str();
+  CHECK(text.find("[1/3] a/s done (10.0 s)") == 0);
+  // 30 frames left after the first pair at 1 s per frame; 40 after both.
+  CHECK(text.find("ETA 1m10s") != std::string::npos);
+  CHECK(text.find("[2/3] b/s done (30.0 s), ETA 40s") != std::string::npos);
+}
