@@ -270,7 +270,11 @@ void OutputSetWriter::Publish() {
 }
 
 void CheckCurrentOutput(const std::string& file) {
-  const auto [folder, relative] = OwningFolder(fs::path(file));
+  // Named members, not a structured binding: the lambda below captures `relative` (clang 14, the
+  // fuzz build's compiler, does not capture bindings).
+  const std::pair<fs::path, std::string> owner = OwningFolder(fs::path(file));
+  const fs::path& folder = owner.first;
+  const std::string& relative = owner.second;
   if (!LooksLikeOutputFolder(folder)) return;
   const std::optional<std::vector<OutputSetFile>> set = ReadOutputSet(folder.string());
   if (!set) {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -294,10 +295,9 @@ void PredictionToGtDistances(const SequenceContext& ctx, const ClosestPointIndex
 
 // One evaluated frame (protocol 3.1-3.4): keypoint alignment, ICP, then the distances of the GT
 // vertices of the evaluated regions (every vertex in the export frame) to the aligned surface.
-FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t) {
+FrameOutcome EvaluateFrame(const SequenceContext& ctx, size_t t, int threads) {
   const CdInput& in = *ctx.input;
   const CdOptions& opt = *ctx.options;
-  const int threads = ThreadCount(opt);
   const std::string name = in.gt->FrameName(t);
   const MeshFrame gt_frame = in.gt->LoadFrame(t);
   const MeshFrame pred_frame = in.pred->LoadFrame(t);
@@ -467,12 +467,8 @@ CdSequenceResult ComputeCdSequence(const CdInput& input, const CdOptions& option
   std::vector<std::vector<double>> pooled(num_regions);
   std::vector<double> normal_sum(num_regions, 0), pred_sum(num_regions, 0);
   std::vector<uint64_t> normal_count(num_regions, 0), pred_count(num_regions, 0);
-  for (size_t t = 0; t < input.gt->NumFrames(); t += options.frame_step) {
-    if (!input.pred->HasFrame(t)) {
-      result.skipped_frames.push_back(static_cast<int>(t));
-      continue;
-    }
-    FrameOutcome f = EvaluateFrame(ctx, t);
+  // One evaluated frame's distances into the pooled statistics, in frame order.
+  const auto pool_frame = [&](FrameOutcome f) {
     for (size_t k = 0; k < num_regions; ++k) {
       const int r = region_index[k];
       if (r < 0) continue;
@@ -496,6 +492,42 @@ CdSequenceResult ComputeCdSequence(const CdInput& input, const CdOptions& option
       }
     }
     result.frames.push_back(std::move(f.result));
+  };
+  std::vector<size_t> evaluated;
+  for (size_t t = 0; t < input.gt->NumFrames(); t += options.frame_step) {
+    if (input.pred->HasFrame(t)) {
+      evaluated.push_back(t);
+    } else {
+      result.skipped_frames.push_back(static_cast<int>(t));
+    }
+  }
+  // The frames are independent (protocol 3.3 aligns each on its own): with several threads and
+  // frames, each thread evaluates whole frames, in batches of 4 frames per thread taken
+  // dynamically (their ICP iteration counts differ), which scales better than splitting one
+  // frame's queries (an ICP iteration is ~0.1 ms of work, too little to share). A frame's
+  // numbers do not depend on the thread count and are pooled in frame order, so the results are
+  // the same bits; an error is that of the first failing frame in frame order, as in a serial
+  // loop. The sources are read concurrently for different frames, as FrameSource allows.
+  const int threads = ThreadCount(options);
+  const bool by_frame = threads > 1 && evaluated.size() > 1;
+  const size_t batch = by_frame ? 4 * static_cast<size_t>(threads) : 1;
+  std::vector<std::optional<FrameOutcome>> outcomes(batch);
+  std::vector<std::exception_ptr> errors(batch);
+  for (size_t first = 0; first < evaluated.size(); first += batch) {
+    const int n = static_cast<int>(std::min(batch, evaluated.size() - first));
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (by_frame)
+    for (int i = 0; i < n; ++i) {
+      try {
+        outcomes[i] = EvaluateFrame(ctx, evaluated[first + i], by_frame ? 1 : threads);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      if (errors[i]) std::rethrow_exception(errors[i]);
+      pool_frame(std::move(*outcomes[i]));
+      outcomes[i].reset();
+    }
   }
 
   for (size_t k = 0; k < num_regions; ++k) {

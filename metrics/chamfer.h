@@ -48,8 +48,9 @@
 //     Sign-insensitive because triangles are two-sided (protocol 1) and methods differ in winding.
 //     Vertices whose GT normal or predicted triangle normal has zero length are left out.
 //
-// Determinism: per-vertex results are written per index (OpenMP over vertices) and every sum is
-// taken serially in index order, so results do not depend on the thread count.
+// Determinism: per-vertex results are written per index (OpenMP over whole frames, or over one
+// frame's vertices) and every sum is taken serially in frame and index order, so results do not
+// depend on the thread count.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -75,7 +76,9 @@ struct CdOptions {
   std::string alignment_set = "region:face";
   bool symmetric = false;     // also report the bidirectional chamfer distance
   bool normal_error = false;  // also report the mean normal angle error (degrees)
-  int num_threads = 0;        // OpenMP threads for the closest-point queries; 0: default
+  // OpenMP threads (0: default): whole frames in parallel when several are evaluated, else the
+  // closest-point queries of the one frame. The results do not depend on it.
+  int num_threads = 0;
 };
 
 struct CdFrameResult {

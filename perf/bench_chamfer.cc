@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <ctime>
@@ -141,6 +142,68 @@ Timing TimeFrame(const ssme::CdInput& input, const ssme::CdOptions& options, int
   return {thread_ms[thread_ms.size() / 2], thread_ms.front(), process_ms[process_ms.size() / 2]};
 }
 
+// The benchmark's CD input: statistics of "face" (the alignment set) and "ears" (outside it).
+ssme::CdInput BenchInput(const ssme::FrameSource& gt, const ssme::FrameSource& pred,
+                         const ssme::Topology& gt_topo, const ssme::Topology& pred_topo) {
+  ssme::CdInput input;
+  input.gt = &gt;
+  input.pred = &pred;
+  input.gt_topology = &gt_topo;
+  input.pred_topology = &pred_topo;
+  input.regions = {"face", "ears"};
+  return input;
+}
+
+// --sequence: `frames` frames, the prediction of frame t turned by 1 mrad t about its axis, CD
+// on every frame with 1 and then 2 threads (wall time, as a run spends it); the results of the two
+// must be the same bits.
+int TimeSequence(const Mesh& gt, const Mesh& pred, const ssme::Sim3d& move,
+                 const ssme::Topology& gt_topo, const ssme::Topology& pred_topo, int frames) {
+  std::vector<std::optional<ssme::MeshFrame>> gt_frames(frames), pred_frames(frames);
+  for (int t = 0; t < frames; ++t) {
+    gt_frames[t].emplace();
+    gt_frames[t]->vertices = gt.vertices;
+    ssme::Sim3d turn = move;
+    turn.rotation = move.rotation * Eigen::AngleAxisd(1e-3 * t, V(0, 1, 0)).toRotationMatrix();
+    pred_frames[t].emplace();
+    for (const V& u : pred.directions)
+      pred_frames[t]->vertices.push_back((turn * Head(u, 1.0)).cast<float>());
+  }
+  const ssme::InMemoryFrameSource gt_source(gt.triangles, gt_frames);
+  const ssme::InMemoryFrameSource pred_source(pred.triangles, pred_frames);
+  const ssme::CdInput input = BenchInput(gt_source, pred_source, gt_topo, pred_topo);
+  fmt::print("bench_chamfer --sequence: {} frames of {} GT vertices vs {} predicted triangles\n",
+             frames, gt.vertices.size(), pred.triangles.size());
+  std::optional<ssme::CdSequenceResult> first;
+  double one_thread_s = 0;
+  for (int threads : {1, 2}) {
+    ssme::CdOptions options;
+    options.num_threads = threads;
+    const auto start = std::chrono::steady_clock::now();
+    const ssme::CdSequenceResult result = ssme::ComputeCdSequence(input, options);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (threads == 1) one_thread_s = wall;
+    int iterations = 0;
+    for (const ssme::CdFrameResult& f : result.frames) iterations += f.iterations;
+    fmt::print(
+        "threads {}: wall {:.3f} s, {:.2f} ms per frame ({:.2f}x the 1-thread run), {} ICP "
+        "iterations, face CD mean {:.9f} mm\n",
+        threads, wall, 1e3 * wall / frames, one_thread_s / wall, iterations,
+        result.regions[0].cd->mean);
+    if (!first) {
+      first = result;
+    } else {
+      const bool same = first->regions[0].cd->mean == result.regions[0].cd->mean &&
+                        first->regions[0].cd->median == result.regions[0].cd->median &&
+                        first->regions[1].cd->mean == result.regions[1].cd->mean;
+      fmt::print("  bit-identical to 1 thread: {}\n", same ? "yes" : "NO");
+      if (!same) return 1;
+    }
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -152,9 +215,17 @@ int main(int argc, char** argv) {
   app.add_option("max_iterations", max_iterations, "ICP re-estimation cap (protocol 3.3)")
       ->capture_default_str();
   app.add_option("runs", runs, "timed runs")->check(CLI::PositiveNumber)->capture_default_str();
+  int sequence = 0;
+  app.add_option("--sequence", sequence,
+                 "instead: the CD of a sequence of this many frames (the prediction turning a "
+                 "little from frame to frame) on 1 and 2 threads, in wall time")
+      ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
-  omp_set_num_threads(1);
-  tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+  std::optional<tbb::global_control> one_thread;
+  if (sequence == 0) {
+    omp_set_num_threads(1);
+    one_thread.emplace(tbb::global_control::max_allowed_parallelism, 1);
+  }
 
   Mesh gt = UvSphere(84, 88);
   for (const V& u : gt.directions) gt.vertices.push_back(Head(u, 0).cast<float>());
@@ -173,15 +244,12 @@ int main(int argc, char** argv) {
   pred_frames[0]->vertices = pred.vertices;
   const ssme::InMemoryFrameSource gt_source(gt.triangles, gt_frames);
   const ssme::InMemoryFrameSource pred_source(pred.triangles, pred_frames);
-  ssme::CdInput input;
-  input.gt = &gt_source;
-  input.pred = &pred_source;
-  input.gt_topology = &gt_topo;
-  input.pred_topology = &pred_topo;
-  input.regions = {"face", "ears"};
+  const ssme::CdInput input = BenchInput(gt_source, pred_source, gt_topo, pred_topo);
   ssme::CdOptions options;
   options.num_threads = 1;
   options.max_iterations = max_iterations;
+
+  if (sequence > 0) return TimeSequence(gt, pred, move, gt_topo, pred_topo, sequence);
 
   fmt::print(
       "bench_chamfer: {} GT vertices ({} in the alignment set \"face\", {} in \"ears\"), "

@@ -8,6 +8,7 @@
 #include <functional>
 #include <map>
 #include <random>
+#include <set>
 
 #include "core/error.h"
 #include "io/error_export.h"
@@ -544,6 +545,92 @@ TEST_CASE("pooled statistics over frames, missing frames, frame step and null re
   CHECK(step.Region("all").cd->mean > 0.7);
   CHECK(step.Region("all").cd->mean <= 1.0);
   CHECK(step.result.skipped_frames.empty());
+}
+
+// Frames are evaluated in parallel when there are several threads (metrics/chamfer.h,
+// "Determinism"): every field must be the same bits on any thread count, and an error must be the
+// first failing frame's, as in a serial loop.
+TEST_CASE("a sequence's CD is the same bits on 1, 2 and 3 threads; the first bad frame is named") {
+  const Head gt = MakeHead(3, 80, false);
+  constexpr int kFrames = 9;
+  std::vector<std::optional<MeshFrame>> gt_frames, pred_frames;
+  for (int t = 0; t < kFrames; ++t) {
+    gt_frames.push_back(Frame(gt.vertices));
+    Sim3d s;
+    s.scale = 1 + 0.01 * t;
+    s.rotation = Eigen::AngleAxisd(0.05 * t, V(1, 2, 3).normalized()).toRotationMatrix();
+    s.translation = V(t, -2.0 * t, 3.0 * t);
+    // A non-rigid bump that differs per frame, so that ICP iterates a different number of times.
+    std::vector<Eigen::Vector3f> bumped = gt.vertices;
+    for (size_t i = 0; i < bumped.size(); ++i) {
+      const double k = 0.3 * std::sin(0.7 * t + 0.05 * static_cast<double>(i));
+      bumped[i] += (k * gt.directions[i]).cast<float>();
+    }
+    pred_frames.push_back(t == 4 ? std::nullopt : std::optional(Frame(Transform(s, bumped))));
+  }
+  const auto run = [&](const std::vector<std::optional<MeshFrame>>& pred, int threads) {
+    const InMemoryFrameSource gt_source(gt.triangles, gt_frames);
+    const InMemoryFrameSource pred_source(gt.triangles, pred);
+    CdInput input;
+    input.gt = &gt_source;
+    input.pred = &pred_source;
+    input.gt_topology = &gt.topology;
+    input.pred_topology = &gt.topology;
+    input.regions = kRegions;
+    input.export_frame = 6;
+    CdOptions options;
+    options.num_threads = threads;
+    return ComputeCdSequence(input, options);
+  };
+  const CdSequenceResult one = run(pred_frames, 1);
+  REQUIRE(one.frames.size() == kFrames - 1);
+  CHECK(one.skipped_frames == std::vector<int>{4});
+  std::set<int> iteration_counts;
+  for (const CdFrameResult& f : one.frames) iteration_counts.insert(f.iterations);
+  CHECK(iteration_counts.size() > 2);
+  for (const int threads : {2, 3}) {
+    INFO("threads " << threads);
+    const CdSequenceResult other = run(pred_frames, threads);
+    REQUIRE(other.frames.size() == one.frames.size());
+    for (size_t i = 0; i < one.frames.size(); ++i) {
+      const CdFrameResult& a = one.frames[i];
+      const CdFrameResult& b = other.frames[i];
+      CHECK(a.frame == b.frame);
+      CHECK(a.iterations == b.iterations);
+      CHECK(a.converged == b.converged);
+      CHECK(a.final_msd == b.final_msd);
+      CHECK(a.gt_from_pred.scale == b.gt_from_pred.scale);
+      CHECK(a.gt_from_pred.rotation == b.gt_from_pred.rotation);
+      CHECK(a.gt_from_pred.translation == b.gt_from_pred.translation);
+      CHECK(a.distances == b.distances);
+    }
+    CHECK(other.skipped_frames == one.skipped_frames);
+    for (size_t r = 0; r < one.regions.size(); ++r) {
+      REQUIRE(one.regions[r].cd.has_value() == other.regions[r].cd.has_value());
+      if (!one.regions[r].cd) continue;
+      CHECK(one.regions[r].cd->mean == other.regions[r].cd->mean);
+      CHECK(one.regions[r].cd->median == other.regions[r].cd->median);
+      CHECK(one.regions[r].cd->std == other.regions[r].cd->std);
+      CHECK(one.regions[r].cd->count == other.regions[r].cd->count);
+    }
+  }
+  // Frames 3 and 7 collapse to a point: the keypoint fit fails; frame 3 is named, whatever the
+  // thread count.
+  std::vector<std::optional<MeshFrame>> broken = pred_frames;
+  for (const int t : {3, 7}) {
+    broken[t] = Frame(std::vector<Eigen::Vector3f>(gt.vertices.size(), Eigen::Vector3f(1, 2, 3)));
+  }
+  std::string serial;
+  try {
+    run(broken, 1);
+  } catch (const InputError& e) {
+    serial = e.what();
+  }
+  REQUIRE_THAT(serial, Catch::Contains("frame 000003"));
+  for (const int threads : {2, 3}) {
+    INFO("threads " << threads);
+    REQUIRE_THROWS_WITH(run(broken, threads), serial);
+  }
 }
 
 TEST_CASE("NoW crop centre and radius") {
