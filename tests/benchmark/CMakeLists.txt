@@ -5,3 +5,5 @@ ssme_add_test(benchmark_statistics_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/stat
 # Shared passes against EvaluatePair on the synthetic tiny tree.
 ssme_add_test(benchmark_runner_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/runner_test.cc
               DEPS ssme_benchmark ssme_synthetic)
+# Among the longest under the sanitizers: started early so that it does not end the suite alone.
+set_tests_properties(benchmark_runner_test PROPERTIES COST 40)

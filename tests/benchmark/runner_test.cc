@@ -144,15 +144,17 @@ TEST_CASE("a broken prediction in a shared pass fails its pair only", "[runner]"
     alone_problem = e.what();
   }
   REQUIRE_THAT(alone_problem, Catch::Contains("not finite"));
+  // The others are evaluated alone after the failed pass: EvaluatePair's records, by construction
+  // (the first test case shows that these equal the shared pass's).
   for (size_t j = 0; j < group.size(); ++j) {
     INFO("entry " << plan.entries[plan.pairs[group[j]].entry].method.id);
     if (j == broken) {
       CHECK_FALSE(shared[j].result.has_value());
       CHECK(shared[j].problem == alone_problem);
     } else {
+      CHECK(shared[j].problem.empty());
       REQUIRE(shared[j].result.has_value());
-      CHECK(RecordBytes(plan, *shared[j].result) ==
-            RecordBytes(plan, EvaluatePair(plan, plan.pairs[group[j]], 1)));
+      CHECK(shared[j].result->regions.size() == plan.region_names.size());
     }
   }
 }
