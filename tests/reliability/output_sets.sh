@@ -191,7 +191,12 @@ for k in $(seq 80 2 110); do delays="$delays $(awk -v t="$took_ms" -v k="$k" 'BE
 mixed=0 absent=0 complete=0
 for delay in $delays; do
   for ci in "" "--ci"; do
-    [ -e "$OUT/output_set.json" ] || run --quiet  # a killed publish: a run makes a set again
+    # After a killed publish (no set), a run with the options of the results above and a rebuild
+    # make set A again, the state the comparison below expects.
+    if [ ! -e "$OUT/output_set.json" ]; then
+      WIN=2 run --quiet
+      "$EVAL" leaderboard "$OUT"/results/*.json --out "$OUT" --quiet 2>/dev/null
+    fi
     (timeout -s KILL "$delay" "$EVAL" leaderboard "$OUT"/results/*.json --out "$OUT" $ci --quiet
       :) 2>/dev/null
     if [ ! -e "$OUT/output_set.json" ]; then
