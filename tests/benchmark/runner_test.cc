@@ -40,6 +40,7 @@ RunOptions TinyOptions(const fs::path& tree) {
   options.pred_dir = (tree / "pred").string();
   options.out_dir = (tree / "out").string();
   options.config.num_windows = 4;
+  options.config.stride = 2;  // a quarter of the pixels: the test also runs under the sanitizers
   options.config.cd_every = 5;
   options.config.heatmap_frames = {0, 6};
   options.threads = 2;
@@ -86,7 +87,7 @@ TEST_CASE("shared-pass groups follow the memory budget", "[runner]") {
   // A pair's estimate: the ring of its prediction (max(N_H + 1, 32) slots) and its two maps.
   const PlannedPair& pair = plan.pairs[pairs[0]];
   const size_t vertices = plan.entries[pair.entry].topology.num_vertices;
-  const SampleGrid grid(plan.gt.definition.width, plan.gt.definition.height, 1);
+  const SampleGrid grid(plan.gt.definition.width, plan.gt.definition.height, plan.config.stride);
   CHECK(SharedPassBytes(plan, pair, {}) ==
         vertices * 3 * (2 * 32 + 8) * sizeof(double) + 2 * grid.Size() * 8);
   ExportOptions flows;
