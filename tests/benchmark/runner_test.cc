@@ -23,10 +23,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The tiny tree, generated once per process into the test's working folder.
+// The tiny tree, generated once per process under the build tree (wherever the test is started).
 const fs::path& TinyTree() {
   static const fs::path dir = [] {
-    const fs::path d = fs::current_path() / "benchmark_runner_test_work";
+    const fs::path d = fs::path(SSME_BINARY_DIR) / "tests" / "benchmark_runner_test_work";
     fs::remove_all(d);
     synthetic::GenerateDataset(synthetic::ConfigForSize("tiny"), d.string());
     return d;
